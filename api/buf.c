@@ -144,30 +144,27 @@ int api_buf_double(api_buf *b, double x)
 /* Appends [x[0],x[stride],...] (n values). Returns 0 or -1. */
 int api_buf_doubles(api_buf *b, const double *x, size_t n, size_t stride)
 {
-    /* the longest number ("-2.2250738585072014e-308") and its comma */
-    const size_t per = 25;
-    size_t want;
-
     assert(stride >= 1);
     if (b->failed)
         return -1;
-    /* one allocation for the whole array (no repeated grow-and-copy); never more than the cap
-     * allows, so a short array near the cap still fits */
-    want = n < (SIZE_MAX / 4) / per ? n * per + 2 : SIZE_MAX / 4;
-    if (want > b->max - b->len)
-        want = b->max - b->len;
-    if (reserve(b, want) != 0)
-        return -1;
+    /* the brackets and the worst case of every number: when that fits under the cap, one
+     * reservation and the numbers written straight into the buffer */
+    if (n < SIZE_MAX / 64 && API_FMT_DOUBLES_MAX(n) + 2 <= b->max - b->len) {
+        if (reserve(b, API_FMT_DOUBLES_MAX(n) + 2) != 0)
+            return -1;
+        char *p = b->data + b->len;
+        *p++ = '[';
+        p += api_fmt_doubles(x, n, stride, p);
+        *p++ = ']';
+        *p = '\0';
+        b->len = (size_t)(p - b->data);
+        assert(b->len <= b->max && b->len < b->cap);
+        return 0;
+    }
+    /* near the cap: number by number, each checked */
     if (api_buf_append(b, "[", 1) != 0)
         return -1;
     for (size_t i = 0; i < n; i++) {
-        if (b->cap - b->len > API_FMT_DOUBLE_MAX + 1 && b->max - b->len > API_FMT_DOUBLE_MAX) {
-            /* room for the comma and any number: write in place */
-            if (i > 0)
-                b->data[b->len++] = ',';
-            b->len += api_fmt_double(x[i * stride], b->data + b->len);
-            continue;
-        }
         if (i > 0 && api_buf_append(b, ",", 1) != 0)
             return -1;
         if (api_buf_double(b, x[i * stride]) != 0)

@@ -9,8 +9,19 @@
 
 #define API_FMT_DOUBLE_MAX 32
 
-/* Writes x into out (at least API_FMT_DOUBLE_MAX bytes), NUL-terminated, and returns the
- * length. A non-finite x writes "null" (the JSON form the contract uses) and returns 4. */
+/* Room api_fmt_doubles needs for n numbers: at most 25 characters a number
+ * ("-0.0000012345678901234567") and a comma, and the last number's API_FMT_DOUBLE_MAX.
+ * The caller keeps n below SIZE_MAX / 26 - 2. */
+#define API_FMT_DOUBLES_MAX(n) ((size_t)(n) * 26 + API_FMT_DOUBLE_MAX)
+
+/* Writes x into out (at least API_FMT_DOUBLE_MAX bytes, any of which it may write; those
+ * past the NUL are unspecified), NUL-terminated, and returns the length. A non-finite x
+ * writes "null" (the JSON form the contract uses) and returns 4. */
 size_t api_fmt_double(double x, char *out);
+
+/* Writes x[0], x[stride], ..., x[(n - 1) stride] (stride >= 1) as api_fmt_double does,
+ * separated by commas, into out (API_FMT_DOUBLES_MAX(n) bytes), and returns the length
+ * written; no NUL, the bytes past the length are unspecified. Cannot fail. */
+size_t api_fmt_doubles(const double *x, size_t n, size_t stride, char *out);
 
 #endif

@@ -1,8 +1,13 @@
-/* Throwaway timing of api_fmt_double against snprintf("%.17g"), not part of the build:
- *   cc -std=c11 -O2 -I. -D_DEFAULT_SOURCE bench/numfmt_bench.c api/numfmt.c -o bench -lm
- *   ./bench
- * Prints ns per number for 10^6 doubles from uniform bit patterns and 10^6 of everyday
- * size (uniform mantissa, 10^-12 .. 10^12). */
+/* Throwaway timing of api_fmt_double and api_fmt_doubles (an array, as api_buf_doubles
+ * writes it) against snprintf("%.17g"), not part of the build:
+ *   cc -std=c11 -O2 -I. -D_DEFAULT_SOURCE bench/numfmt_bench.c api/numfmt.c -o numfmt_bench -lm
+ *   ./numfmt_bench
+ * Prints ns per number (best of 5 passes over 10^6 doubles) for: uniform bit patterns;
+ * "everyday" sizes (uniform mantissa, 10^-12 .. 10^12); what the service prints most: the
+ * magnitude, dB and phase of a second-order Bode plot over a log grid, lsim-like outputs
+ * (Gaussian noise and its low-pass response, 15-17 digits), a time grid k / 100 and
+ * integers; and an lsim reply (t, u, y one after the other). */
+#include <complex.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -22,6 +27,11 @@ static uint64_t splitmix64(uint64_t *state)
     return z ^ (z >> 31);
 }
 
+static double uniform(uint64_t *state)
+{
+    return (double)(splitmix64(state) >> 11) * 0x1p-53;
+}
+
 static double now(void)
 {
     struct timespec ts;
@@ -29,11 +39,13 @@ static double now(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
+static char array_out[API_FMT_DOUBLES_MAX(N)];
+
 static void bench(const char *name, const double *x)
 {
     char out[64];
     size_t total = 0;
-    double best = 1e30, best_printf = 1e30;
+    double best = 1e30, best_array = 1e30, best_printf = 1e30;
     for (int rep = 0; rep < 5; rep++) {
         double t0 = now();
         for (int i = 0; i < N; i++)
@@ -41,6 +53,13 @@ static void bench(const char *name, const double *x)
         double t1 = now();
         if (t1 - t0 < best)
             best = t1 - t0;
+    }
+    for (int rep = 0; rep < 5; rep++) {
+        double t0 = now();
+        total += api_fmt_doubles(x, N, 1, array_out);
+        double t1 = now();
+        if (t1 - t0 < best_array)
+            best_array = t1 - t0;
     }
     for (int rep = 0; rep < 2; rep++) {
         double t0 = now();
@@ -50,15 +69,17 @@ static void bench(const char *name, const double *x)
         if (t1 - t0 < best_printf)
             best_printf = t1 - t0;
     }
-    printf("%-10s api_fmt_double %.1f ns/number, snprintf %%.17g %.1f ns/number (%zu)\n",
-           name, best * 1e9 / N, best_printf * 1e9 / N, total);
+    printf("%-10s api_fmt_double %5.1f, api_fmt_doubles %5.1f, snprintf %%.17g %5.1f ns/number "
+           "(%zu)\n",
+           name, best * 1e9 / N, best_array * 1e9 / N, best_printf * 1e9 / N, total);
 }
 
 int main(void)
 {
     double *x = malloc(N * sizeof *x);
+    double *gauss = malloc(N * sizeof *gauss), *lowpass = malloc(N * sizeof *lowpass);
     uint64_t state = 1;
-    if (x == NULL)
+    if (x == NULL || gauss == NULL || lowpass == NULL)
         return 1;
     for (int i = 0; i < N;) {
         uint64_t b = splitmix64(&state);
@@ -69,10 +90,53 @@ int main(void)
     }
     bench("bits", x);
     for (int i = 0; i < N; i++) {
-        double u = (double)(splitmix64(&state) >> 11) * 0x1p-53;
+        double u = uniform(&state);
         x[i] = (u - 0.5) * pow(10.0, (int)(splitmix64(&state) % 25) - 12);
     }
     bench("everyday", x);
+
+    /* H(s) = 4 / (s^2 + 1.2 s + 4) on w = logspace(-2, 3, N) */
+    for (int i = 0; i < N; i++) {
+        double w = pow(10.0, -2.0 + 5.0 * i / (N - 1));
+        double complex h = 4.0 / ((I * w) * (I * w) + 1.2 * I * w + 4.0);
+        x[i] = cabs(h);
+    }
+    bench("bode mag", x);
+    for (int i = 0; i < N; i++)
+        x[i] = 20.0 * log10(x[i]);
+    bench("bode dB", x);
+    for (int i = 0; i < N; i++) {
+        double w = pow(10.0, -2.0 + 5.0 * i / (N - 1));
+        x[i] = carg(4.0 / ((I * w) * (I * w) + 1.2 * I * w + 4.0)) * (180.0 / M_PI);
+    }
+    bench("bode deg", x);
+
+    /* Box-Muller normals, then a first-order low-pass of them */
+    for (int i = 0; i < N; i += 2) {
+        double u1 = 1.0 - uniform(&state), u2 = uniform(&state);
+        double r = sqrt(-2.0 * log(u1));
+        gauss[i] = r * cos(2.0 * M_PI * u2);
+        gauss[i + 1] = r * sin(2.0 * M_PI * u2);
+    }
+    bench("lsim u", gauss);
+    lowpass[0] = 0.0;
+    for (int i = 1; i < N; i++)
+        lowpass[i] = 0.99 * lowpass[i - 1] + 0.01 * gauss[i - 1];
+    bench("lsim y", lowpass);
+    for (int i = 0; i < N; i++)
+        x[i] = (double)i / 100.0;
+    bench("t = k/100", x);
+    for (int i = 0; i < N; i++)
+        x[i] = (double)(i - N / 2);
+    bench("integers", x);
+    /* an lsim reply: t, u and y one after the other, a third each */
+    for (int i = 0; i < N; i++) {
+        int third = i / (N / 3 + 1);
+        x[i] = third == 0 ? (double)i / 100.0 : third == 1 ? gauss[i] : lowpass[i];
+    }
+    bench("lsim all", x);
+    free(lowpass);
+    free(gauss);
     free(x);
     return 0;
 }

@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "api/buf.h"
+#include "api/numfmt.h"
 
 /* Appending pieces gives their concatenation; len counts the bytes, data is terminated. */
 START_TEST(test_append_and_take)
@@ -172,6 +173,50 @@ START_TEST(test_doubles)
 }
 END_TEST
 
+/* api_buf_doubles reserves the worst case (API_FMT_DOUBLES_MAX) and writes in place when
+ * that fits under the cap, else appends number by number: both give the same bytes (those
+ * of api_fmt_double joined by commas, built here by hand), after text already in the
+ * buffer, and a cap one byte short of the text fails. */
+START_TEST(test_doubles_near_cap)
+{
+    enum { N = 3000 };
+    static double x[N];
+    static char want[N * 26 + 8];
+    size_t w = 0;
+    want[w++] = '#';
+    want[w++] = '[';
+    for (int i = 0; i < N; i++) {
+        /* 17-digit values, a time grid and integers */
+        x[i] = i % 3 == 0 ? sin(i) * 1e-3 : i % 3 == 1 ? i / 100.0 : (double)(i - N / 2);
+        char one[API_FMT_DOUBLE_MAX];
+        size_t len = api_fmt_double(x[i], one);
+        if (i > 0)
+            want[w++] = ',';
+        memcpy(want + w, one, len);
+        w += len;
+    }
+    want[w++] = ']';
+    want[w] = '\0';
+    /* caps: none, the worst case exactly, then the text exactly (checked path), one short */
+    size_t caps[] = {0, API_FMT_DOUBLES_MAX(N) + 3, w, w - 1};
+    for (size_t c = 0; c < sizeof caps / sizeof caps[0]; c++) {
+        api_buf b;
+        api_buf_init(&b, caps[c]);
+        ck_assert_int_eq(api_buf_append(&b, "#", 1), 0);
+        int rc = api_buf_doubles(&b, x, N, 1);
+        if (c == 3) {
+            ck_assert_int_eq(rc, -1);
+            ck_assert_ptr_null(b.data);
+        } else {
+            ck_assert_int_eq(rc, 0);
+            ck_assert_uint_eq(b.len, w);
+            ck_assert_str_eq(b.data, want);
+        }
+        api_buf_free(&b);
+    }
+}
+END_TEST
+
 static void check_json_string(const char *in, const char *want)
 {
     api_buf b;
@@ -282,6 +327,7 @@ static Suite *buf_suite(void)
     tcase_add_test(tc, test_printf_long);
     tcase_add_test(tc, test_cap_and_failed_state);
     tcase_add_test(tc, test_doubles);
+    tcase_add_test(tc, test_doubles_near_cap);
     tcase_add_test(tc, test_json_escapes);
     tcase_add_test(tc, test_json_utf8_valid);
     tcase_add_test(tc, test_json_utf8_invalid);

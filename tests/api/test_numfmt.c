@@ -6,18 +6,37 @@
  * than its digit count does; it is the closest when its digits are those of "%.{n-1}e".
  * The layout rules come from ECMA-262 Number::toString, and a fixture of CPython repr
  * strings (tests/fixtures/gen/gen_numfmt.py) gives a second, independent implementation of
- * the same digits. */
+ * the same digits. The oracle below builds the whole expected string from the C library's
+ * digits and the ECMA-262 layout steps, written separately from api/numfmt.c, and is
+ * compared byte for byte over random bit patterns and over the values the service prints
+ * most (Bode magnitudes, dB and phases, lsim noise and responses, time grids, integers,
+ * short decimals), which take numfmt.c's shortcuts. api/numfmt.c is also compiled here a
+ * second time with its portable digit code (the one used without SSE2) and compared with
+ * the library's. */
 #include <check.h>
+#include <complex.h>
 #include <ctype.h>
+#include <float.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "api/numfmt.h"
+/* api/numfmt.c again, with the portable digit code (used where SSE2 is missing), under
+ * other names; the library's own functions are declared after it. */
+#define LTI_NUMFMT_PORTABLE 1
+#define api_fmt_double portable_fmt_double
+#define api_fmt_doubles portable_fmt_doubles
+#include "api/numfmt.c"
+#undef api_fmt_double
+#undef api_fmt_doubles
+size_t api_fmt_double(double x, char *out);
+size_t api_fmt_doubles(const double *x, size_t n, size_t stride, char *out);
+
 #include "tests/fixture.h"
 #include "util_api.h"
+
 
 typedef struct decimal {
     char digits[40]; /* significant digits, no leading or trailing zeros ("0" for zero) */
@@ -326,6 +345,296 @@ START_TEST(test_python_repr)
 }
 END_TEST
 
+/* The oracle: the shortest round-trip decimal of x from the C library alone, in the layout
+ * of ECMA-262 Number::toString. For p = 1..17 the candidate is "%.{p-1}e" (glibc rounds
+ * correctly, ties to even as R does), or when that does not read back the p-digit decimal
+ * one unit on the other side of x (at a power of two R reaches twice as far above x as
+ * below); the first p with a candidate that reads back gives the digits. */
+static void oracle(double x, char *out, size_t size)
+{
+    char buf[64], digits[32];
+    double ax = fabs(x);
+    uint64_t m = 0;
+    int e = 0, found = 0;
+    if (!isfinite(x)) {
+        snprintf(out, size, "null");
+        return;
+    }
+    if (x == 0) {
+        snprintf(out, size, "%s", signbit(x) ? "-0" : "0");
+        return;
+    }
+    for (int p = 1; p <= 17 && !found; p++) {
+        snprintf(buf, sizeof buf, "%.*e", p - 1, ax);
+        const char *c = buf;
+        m = 0;
+        for (; *c != 'e'; c++)
+            if (isdigit((unsigned char)*c))
+                m = m * 10 + (uint64_t)(*c - '0');
+        e = atoi(c + 1) - (p - 1); /* the candidate is m 10^e */
+        double back = strtod(buf, NULL);
+        if (back == ax) {
+            found = 1;
+            break;
+        }
+        uint64_t other = back < ax ? m + 1 : m - 1;
+        snprintf(buf, sizeof buf, "%llue%d", (unsigned long long)other, e);
+        if (strtod(buf, NULL) == ax) {
+            m = other;
+            found = 1;
+        }
+    }
+    ck_assert(found);
+    while (m % 10 == 0) {
+        m /= 10;
+        e++;
+    }
+    snprintf(digits, sizeof digits, "%llu", (unsigned long long)m);
+    int n = (int)strlen(digits), point = n + e; /* x = 0.digits 10^point */
+    char body[64];
+    size_t w = 0;
+    if (n <= point && point <= 21) {
+        /* ECMA-262 Number::toString step 7: the digits, then point - n zeros */
+        for (int i = 0; i < point; i++)
+            body[w++] = i < n ? digits[i] : '0';
+    } else if (0 < point && point <= 21) {
+        /* step 8: the first point digits, ".", the rest */
+        for (int i = 0; i < n; i++) {
+            if (i == point)
+                body[w++] = '.';
+            body[w++] = digits[i];
+        }
+    } else if (-6 < point && point <= 0) {
+        /* step 9: "0.", -point zeros, the digits */
+        body[w++] = '0';
+        body[w++] = '.';
+        for (int i = 0; i < -point; i++)
+            body[w++] = '0';
+        for (int i = 0; i < n; i++)
+            body[w++] = digits[i];
+    } else {
+        /* steps 10-11: d[.ddd]e+N or e-N */
+        body[w++] = digits[0];
+        if (n > 1)
+            body[w++] = '.';
+        for (int i = 1; i < n; i++)
+            body[w++] = digits[i];
+        w += (size_t)snprintf(body + w, sizeof body - w, "e%+d", point - 1);
+    }
+    body[w] = '\0';
+    snprintf(out, size, "%s%s", signbit(x) ? "-" : "", body);
+}
+
+static long oracle_bad;
+
+/* x through api_fmt_double against the oracle, byte for byte, with nothing written past
+ * API_FMT_DOUBLE_MAX bytes; the portable build must agree too. */
+static void check_oracle(double x)
+{
+    char out[API_FMT_DOUBLE_MAX + 16], port[API_FMT_DOUBLE_MAX + 16], want[64];
+    memset(out, 'X', sizeof out);
+    size_t len = api_fmt_double(x, out);
+    portable_fmt_double(x, port);
+    oracle(x, want, sizeof want);
+    int ok = len == strlen(want) && strcmp(out, want) == 0 && strcmp(port, want) == 0;
+    for (size_t i = API_FMT_DOUBLE_MAX; i < sizeof out; i++)
+        ok = ok && out[i] == 'X';
+    if (!ok && oracle_bad++ < 10)
+        printf("x = %.17g (bits %016llx): got \"%s\", portable \"%s\", oracle \"%s\"\n", x,
+               (unsigned long long)api_test_to_bits(x), out, port, want);
+}
+
+/* The oracle's own layout on values whose JavaScript strings are known (MDN
+ * "Number.prototype.toString()", ECMA-262's layout steps). */
+START_TEST(test_oracle_layout)
+{
+    static const struct {
+        double x;
+        const char *s;
+    } cases[] = {
+        {100.0, "100"}, {0.001, "0.001"}, {123.456, "123.456"}, {1e21, "1e+21"},
+        {1e-7, "1e-7"}, {1.5e-7, "1.5e-7"}, {-0.0, "-0"}, {1e-6, "0.000001"},
+        {123e-20, "1.23e-18"}, {0.5, "0.5"}, {1.0, "1"}, {1e20, "100000000000000000000"},
+        {-1.2345678901234567e-6, "-0.0000012345678901234567"},
+    };
+    char out[64];
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        oracle(cases[i].x, out, sizeof out);
+        ck_assert_str_eq(out, cases[i].s);
+    }
+}
+END_TEST
+
+/* 300000 random bit patterns, every exponent alike. */
+START_TEST(test_oracle_random_bits)
+{
+    uint64_t state = 314159;
+    oracle_bad = 0;
+    for (int n = 0; n < 300000;) {
+        double x = api_test_from_bits(splitmix64(&state));
+        if (!isfinite(x))
+            continue;
+        check_oracle(x);
+        n++;
+    }
+    ck_assert_int_eq(oracle_bad, 0);
+}
+END_TEST
+
+/* What the service prints most: the magnitude, dB and phase of H(s) = 4 / (s^2 + 1.2 s + 4)
+ * (the bench/run lsim model) and of a first-order lag on log grids, Box-Muller noise and
+ * its low-pass response (15 to 17 digits), time grids k / fs and k dt, and integers. */
+START_TEST(test_oracle_service_values)
+{
+    uint64_t state = 2718;
+    oracle_bad = 0;
+    for (int i = 0; i < 20000; i++) {
+        double w = pow(10.0, -3.0 + 7.0 * i / 19999.0);
+        double complex h = 4.0 / ((I * w) * (I * w) + 1.2 * I * w + 4.0);
+        double complex lag = 1.0 / (I * w / 10.0 + 1.0);
+        check_oracle(w);
+        check_oracle(cabs(h));
+        check_oracle(20.0 * log10(cabs(h)));
+        check_oracle(carg(h) * (180.0 / M_PI));
+        check_oracle(cabs(lag));
+        check_oracle(carg(lag) * (180.0 / M_PI) - 360.0);
+    }
+    double y = 0.0;
+    for (int i = 0; i < 40000; i++) {
+        double u1 = 1.0 - (double)(splitmix64(&state) >> 11) * 0x1p-53;
+        double u2 = (double)(splitmix64(&state) >> 11) * 0x1p-53;
+        double g = sqrt(-2.0 * log(u1)) * cos(2.0 * M_PI * u2);
+        y = 0.99 * y + 0.04 * g;
+        check_oracle(g);
+        check_oracle(y);
+        check_oracle(3e-4 * g);
+    }
+    static const double fs[] = {1, 2, 8, 10, 64, 100, 1000, 3, 7, 1e6};
+    for (size_t f = 0; f < sizeof fs / sizeof fs[0]; f++)
+        for (int k = 0; k < 20000; k++)
+            check_oracle((double)k / fs[f] + (f == 9 ? 1e4 : 0.0));
+    for (int k = 0; k < 20000; k++) {
+        check_oracle(k * 0.01);  /* 0.07 = 7.000000000000001e-2 and the like */
+        check_oracle(k * 0.001 - 5.0);
+        check_oracle((double)(k - 10000));
+        check_oracle((double)(splitmix64(&state) >> 11));  /* integers up to 2^53 */
+        check_oracle((double)(splitmix64(&state) >> 1)); /* and beyond, spaced by 2^10 */
+    }
+    ck_assert_int_eq(oracle_bad, 0);
+}
+END_TEST
+
+/* Short decimals m 10^e with 1 to 11 significant digits over e = -25..25, the shortcut's
+ * range 2^-49 <= |x| < 2^27 and beyond, and their neighbours (which are not short). The
+ * shortcut takes 8 digits, and 9 when the first is 1; the rest go the long way. */
+START_TEST(test_oracle_short_decimals)
+{
+    uint64_t state = 1618;
+    oracle_bad = 0;
+    for (int digits = 1; digits <= 11; digits++) {
+        uint64_t lo = 1, span;
+        for (int i = 1; i < digits; i++)
+            lo *= 10;
+        span = lo * 9;
+        for (int e = -25; e <= 25; e++) {
+            for (int r = 0; r < 60; r++) {
+                char buf[48];
+                uint64_t m = lo + splitmix64(&state) % span;
+                snprintf(buf, sizeof buf, "%llue%d", (unsigned long long)m, e - digits + 1);
+                double x = strtod(buf, NULL);
+                check_oracle(x);
+                check_oracle(-x);
+                check_oracle(nextafter(x, 0.0));
+                check_oracle(nextafter(x, INFINITY));
+            }
+        }
+    }
+    /* the ends of the shortcut's range and of its scale 10^J */
+    for (int e2 = -52; e2 <= 30; e2++) {
+        for (int r = -3; r <= 3; r++) {
+            double p = ldexp(1.0, e2);
+            check_oracle(p + r * ldexp(1.0, e2 - 52));
+            check_oracle(nextafter(p, 0.0));
+        }
+    }
+    static const double named[] = {1e8, 2e8, 199999999.0, 1.99999999, 0.199999999, 1e-15,
+                                   1.7e-15, 1.8e-15, 134217727.5, 134217728.5, 99999999.5,
+                                   0.1, 0.2, 0.3, 0.7, 1.1, 2.675, 1e-7, 1.5e-7, 9.5e-7};
+    for (size_t i = 0; i < sizeof named / sizeof named[0]; i++) {
+        check_oracle(named[i]);
+        check_oracle(-named[i]);
+    }
+    ck_assert_int_eq(oracle_bad, 0);
+}
+END_TEST
+
+/* Subnormals, powers of two, the layout's 1e21 and 1e-6 boundaries, the extremes. */
+START_TEST(test_oracle_edges)
+{
+    oracle_bad = 0;
+    for (uint64_t m = 1; m <= 3000; m++) {
+        check_oracle(api_test_from_bits(m));
+        check_oracle(api_test_from_bits(UINT64_C(0x0010000000000000) - m));
+    }
+    for (int e = -1074; e <= 1023; e++) {
+        double p = ldexp(1.0, e);
+        check_oracle(p);
+        check_oracle(-nextafter(p, 0.0));
+        check_oracle(nextafter(p, INFINITY));
+    }
+    const double named[] = {5e-324, DBL_MAX, DBL_MIN, 1e21, nextafter(1e21, 0.0), 1e-6,
+                            nextafter(1e-6, 0.0), nextafter(1e-6, 1.0), 999999999999999999999.0,
+                            0.000001234, 0.0000009999, 9007199254740992.0,
+                            9007199254740993.0, 0.0, -0.0};
+    for (size_t i = 0; i < sizeof named / sizeof named[0]; i++) {
+        check_oracle(named[i]);
+        check_oracle(-named[i]);
+    }
+    ck_assert_int_eq(oracle_bad, 0);
+}
+END_TEST
+
+/* api_fmt_doubles is api_fmt_double joined with commas, within API_FMT_DOUBLES_MAX(n)
+ * bytes, whatever mix of short and long values comes (it stops trying the short-decimal
+ * shortcut after misses and probes it again), with strides, and for n = 0. */
+START_TEST(test_fmt_doubles)
+{
+    enum { N = 5000 };
+    static double x[2 * N];
+    static char got[API_FMT_DOUBLES_MAX(2 * N) + 16], want[API_FMT_DOUBLES_MAX(2 * N)];
+    uint64_t state = 42;
+    for (int i = 0; i < 2 * N; i++) {
+        int run = (i / 37) % 4; /* runs of 37: long values, time grid, integers, mixed */
+        double u = (double)(splitmix64(&state) >> 11) * 0x1p-53;
+        x[i] = run == 0   ? u - 0.5
+               : run == 1 ? i / 100.0
+               : run == 2 ? (double)(i - N)
+                          : (i % 3 == 0 ? i / 8.0 : (i % 3 == 1 ? u * 1e30 : NAN));
+    }
+    for (size_t stride = 1; stride <= 2; stride++) {
+        size_t n = (2 * N) / stride, w = 0;
+        char one[API_FMT_DOUBLE_MAX];
+        for (size_t i = 0; i < n; i++) {
+            size_t len = api_fmt_double(x[i * stride], one);
+            if (i > 0)
+                want[w++] = ',';
+            memcpy(want + w, one, len);
+            w += len;
+        }
+        memset(got, 'X', sizeof got);
+        size_t len = api_fmt_doubles(x, n, stride, got);
+        ck_assert_uint_eq(len, w);
+        ck_assert_int_eq(memcmp(got, want, w), 0);
+        for (size_t i = API_FMT_DOUBLES_MAX(n); i < sizeof got; i++)
+            ck_assert_int_eq(got[i], 'X');
+        /* the portable build writes the same */
+        ck_assert_uint_eq(portable_fmt_doubles(x, n, stride, got), w);
+        ck_assert_int_eq(memcmp(got, want, w), 0);
+    }
+    ck_assert_uint_eq(api_fmt_doubles(x, 0, 1, got), 0);
+}
+END_TEST
+
 static Suite *numfmt_suite(void)
 {
     Suite *s = suite_create("numfmt");
@@ -336,6 +645,12 @@ static Suite *numfmt_suite(void)
     tcase_add_test(tc, test_random_everyday);
     tcase_add_test(tc, test_special_ranges);
     tcase_add_test(tc, test_python_repr);
+    tcase_add_test(tc, test_oracle_layout);
+    tcase_add_test(tc, test_oracle_random_bits);
+    tcase_add_test(tc, test_oracle_service_values);
+    tcase_add_test(tc, test_oracle_short_decimals);
+    tcase_add_test(tc, test_oracle_edges);
+    tcase_add_test(tc, test_fmt_doubles);
     suite_add_tcase(s, tc);
     return s;
 }
