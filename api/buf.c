@@ -10,7 +10,12 @@
 
 #include "api/numfmt.h"
 
+#ifdef __linux__
+#include <sys/mman.h>
+#endif
+
 #define MIN_ALLOC 64
+#define HUGE_PAGE ((size_t)2 << 20)
 
 /* An empty buffer allowed to grow to max bytes (0: SIZE_MAX/2). Allocates nothing. */
 void api_buf_init(api_buf *b, size_t max)
@@ -43,6 +48,25 @@ static int fail(api_buf *b)
     return -1;
 }
 
+/* Asks for transparent huge pages under a large buffer: a 48 MB lsim reply takes 12000
+ * page faults of 4 KiB, ~1 us each. Only advice: where it fails nothing changes. (A buffer
+ * that realloc moves loses them, as the kernel maps huge pages only at 2 MiB-aligned
+ * offsets, hence api_buf_reserve.) */
+static void advise_huge(char *p, size_t cap)
+{
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    if (cap < 4 * HUGE_PAGE)
+        return;
+    uintptr_t start = ((uintptr_t)p + HUGE_PAGE - 1) & ~(uintptr_t)(HUGE_PAGE - 1);
+    uintptr_t end = ((uintptr_t)p + cap) & ~(uintptr_t)(HUGE_PAGE - 1);
+    if (end > start)
+        (void)madvise((void *)start, end - start, MADV_HUGEPAGE);
+#else
+    (void)p;
+    (void)cap;
+#endif
+}
+
 /* Makes room for extra more bytes and the NUL. Returns 0, or -1 (failed) past the cap or
  * out of memory. */
 static int reserve(api_buf *b, size_t extra)
@@ -66,7 +90,18 @@ static int reserve(api_buf *b, size_t extra)
     b->data = p;
     b->data[b->len] = '\0'; /* a first allocation must be a string already */
     b->cap = cap;
+    advise_huge(p, cap);
     return 0;
+}
+
+/* Room for extra more bytes now, unless that passes the cap. Returns 0 or -1 (failed). */
+int api_buf_reserve(api_buf *b, size_t extra)
+{
+    if (b->failed)
+        return -1;
+    if (extra > b->max - b->len)
+        return 0;
+    return reserve(b, extra);
 }
 
 /* Appends len bytes of data. Returns 0, or -1 (failed, freed). */

@@ -20,6 +20,10 @@ typedef struct api_buf {
 void api_buf_init(api_buf *b, size_t max);
 /* Frees the memory and resets to empty (the cap is kept, failed cleared). */
 void api_buf_free(api_buf *b);
+/* Makes room for extra more bytes at once, so that appending them later does not move the
+ * buffer (a writer that knows the size of what follows calls this first). Does nothing when
+ * extra would pass the cap. Returns 0, or -1 (out of memory: the buffer failed, freed). */
+int api_buf_reserve(api_buf *b, size_t extra);
 /* Append bytes / a C string / a formatted string. Return 0, or -1 (buffer failed, freed). */
 int api_buf_append(api_buf *b, const void *data, size_t len);
 int api_buf_puts(api_buf *b, const char *s);

@@ -1,10 +1,12 @@
 /* Time-domain results: step, impulse, lsim, noise and turbulence. */
 #include <complex.h>
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 
 #include "api/internal.h"
+#include "api/numfmt.h"
 #include "core/freqresp.h"
 #include "core/measures.h"
 #include "core/noise.h"
@@ -12,6 +14,17 @@
 #include "core/timeresp.h"
 
 #define LABEL_MAX 200
+
+/* Reserves the JSON reply of `arrays` arrays of n numbers (each at most
+ * API_FMT_DOUBLES_MAX(n) + 2 bytes with its brackets) and room for keys, names and
+ * warnings, so that it is written into one allocation that never moves: a 10^6-sample
+ * lsim reply is ~48 MB, and a moved buffer loses its huge pages (api/buf.c). Only a
+ * reservation: past the cap nothing is reserved and the writer fails where it would. */
+static void reserve_reply(result *r, size_t arrays, size_t n)
+{
+    if (r->want_json && n < SIZE_MAX / 64 / (arrays + 1))
+        api_buf_reserve(&r->json, arrays * (API_FMT_DOUBLES_MAX(n) + 2) + 16384);
+}
 
 static void info_field(result *r, const char *key, double x)
 {
@@ -42,6 +55,7 @@ static int run_timeresp(const api_call *call, const core_ctl *ctl, result *r, in
         if (err != CORE_OK)
             return err;
     }
+    reserve_reply(r, 1 + nch, N); /* t and y per channel */
     res_array(r, "t", call->t, N, "t");
     if (impulse) {
         for (size_t k = 0; k < (size_t)sys->p * (size_t)sys->m; k++) {
@@ -134,6 +148,8 @@ int api_run_lsim(const api_call *call, const core_ctl *ctl, result *r)
     err = core_lsim(sys, call->u, N, call->dt, call->x0, call->hold, y, NULL, ctl);
     if (err != CORE_OK)
         return err;
+    /* t, u (one array or m) and y per output */
+    reserve_reply(r, 1 + (call->u_single ? 1 : (size_t)sys->m) + (size_t)sys->p, N);
     res_array(r, "t", call->t, N, "t");
     if (call->u_single) {
         res_array(r, "u", call->u, N, core_ss_input_name(sys, 0, b, sizeof b));

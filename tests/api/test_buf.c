@@ -217,6 +217,35 @@ START_TEST(test_doubles_near_cap)
 }
 END_TEST
 
+/* api_buf_reserve (api/buf.h): after reserving n bytes, appending n bytes leaves the data
+ * where it was; a reservation past the cap does nothing (and the appends up to the cap
+ * still work); on a failed buffer it fails. */
+START_TEST(test_reserve)
+{
+    api_buf b;
+    char chunk[1000];
+    memset(chunk, 'z', sizeof chunk);
+    api_buf_init(&b, 0);
+    ck_assert_int_eq(api_buf_puts(&b, "head"), 0);
+    ck_assert_int_eq(api_buf_reserve(&b, 100000), 0);
+    const char *at = b.data;
+    ck_assert_uint_ge(b.cap, 4 + 100000 + 1);
+    for (int i = 0; i < 100; i++)
+        ck_assert_int_eq(api_buf_append(&b, chunk, sizeof chunk), 0);
+    ck_assert_ptr_eq(b.data, at);
+    ck_assert_uint_eq(b.len, 4 + 100000);
+    api_buf_free(&b);
+    /* cap 10: reserving 20 is ignored, 10 bytes still fit */
+    api_buf_init(&b, 10);
+    ck_assert_int_eq(api_buf_reserve(&b, 20), 0);
+    ck_assert_ptr_null(b.data);
+    ck_assert_int_eq(api_buf_puts(&b, "0123456789"), 0);
+    ck_assert_int_eq(api_buf_puts(&b, "x"), -1);
+    ck_assert_int_eq(api_buf_reserve(&b, 1), -1);
+    api_buf_free(&b);
+}
+END_TEST
+
 static void check_json_string(const char *in, const char *want)
 {
     api_buf b;
@@ -328,6 +357,7 @@ static Suite *buf_suite(void)
     tcase_add_test(tc, test_cap_and_failed_state);
     tcase_add_test(tc, test_doubles);
     tcase_add_test(tc, test_doubles_near_cap);
+    tcase_add_test(tc, test_reserve);
     tcase_add_test(tc, test_json_escapes);
     tcase_add_test(tc, test_json_utf8_valid);
     tcase_add_test(tc, test_json_utf8_invalid);
