@@ -12,6 +12,13 @@
 
 #include "api/api.h"
 
+/* OpenBLAS starts its worker threads when it is loaded, before main can ask for one thread
+ * (core_runtime_init), and they spin on sched_yield for a while before they sleep: as long
+ * as a short lti run lasts, a second core kept busy for nothing. This OpenBLAS function
+ * (the one its fork handler uses) stops them; with another BLAS the weak reference is
+ * NULL and nothing happens. */
+extern int blas_thread_shutdown_(void) __attribute__((weak));
+
 static void usage(FILE *out)
 {
     const char *const *names = api_analysis_names();
@@ -115,6 +122,8 @@ int main(int argc, char **argv)
     int status = 1;
 
     core_runtime_init();
+    if (blas_thread_shutdown_ != NULL)
+        blas_thread_shutdown_();
     api_limits_default(&lim);
     for (int i = 1; i < argc; i++) {
         unsigned long long v;
