@@ -24,21 +24,30 @@ void core_rng_seed(core_rng *rng, uint32_t seed)
     rng->gauss = 0.0;
 }
 
-/* Regenerates the 624 words of state (the "twist"). */
+/* One step of the recurrence: the upper bit of a and the lower 31 of b, twisted, xored into
+ * c. */
+static uint32_t twist_word(uint32_t a, uint32_t b, uint32_t c)
+{
+    uint32_t y = (a & MT_UPPER) | (b & MT_LOWER);
+    return c ^ (y >> 1) ^ ((0U - (y & 1U)) & MT_MATRIX_A);
+}
+
+/* Regenerates the 624 words of state (the "twist"), in place and in order, so words past
+ * i + M - N are already the new ones, as in the reference code; the index arithmetic
+ * modulo N is split into three loops. */
 static void twist(core_rng *rng)
 {
     uint32_t *mt = rng->mt;
-    for (int i = 0; i < MT_N; i++) {
-        uint32_t y = (mt[i] & MT_UPPER) | (mt[(i + 1) % MT_N] & MT_LOWER);
-        uint32_t next = mt[(i + MT_M) % MT_N] ^ (y >> 1);
-        if (y & 1U)
-            next ^= MT_MATRIX_A;
-        mt[i] = next;
-    }
+    int i = 0;
+    for (; i < MT_N - MT_M; i++)
+        mt[i] = twist_word(mt[i], mt[i + 1], mt[i + MT_M]);
+    for (; i < MT_N - 1; i++)
+        mt[i] = twist_word(mt[i], mt[i + 1], mt[i + MT_M - MT_N]);
+    mt[MT_N - 1] = twist_word(mt[MT_N - 1], mt[0], mt[MT_M - 1]);
     rng->index = 0;
 }
 
-uint32_t core_rng_u32(core_rng *rng)
+static inline uint32_t next_u32(core_rng *rng)
 {
     assert(rng->index >= 0 && rng->index <= MT_N);
     if (rng->index >= MT_N)
@@ -51,15 +60,15 @@ uint32_t core_rng_u32(core_rng *rng)
     return y;
 }
 
-double core_rng_double(core_rng *rng)
+static inline double next_double(core_rng *rng)
 {
     /* 27 high bits of the first draw and 26 of the second: a 53-bit integer over 2^53. */
-    uint32_t a = core_rng_u32(rng) >> 5;
-    uint32_t b = core_rng_u32(rng) >> 6;
-    return ((double)a * 67108864.0 + (double)b) / 9007199254740992.0;
+    uint32_t a = next_u32(rng) >> 5;
+    uint32_t b = next_u32(rng) >> 6;
+    return ((double)a * 67108864.0 + (double)b) * 0x1p-53;
 }
 
-double core_rng_gauss(core_rng *rng)
+static inline double next_gauss(core_rng *rng)
 {
     if (rng->has_gauss) {
         double cached = rng->gauss;
@@ -69,8 +78,8 @@ double core_rng_gauss(core_rng *rng)
     }
     double x1, x2, r2;
     do {
-        x1 = 2.0 * core_rng_double(rng) - 1.0;
-        x2 = 2.0 * core_rng_double(rng) - 1.0;
+        x1 = 2.0 * next_double(rng) - 1.0;
+        x2 = 2.0 * next_double(rng) - 1.0;
         r2 = x1 * x1 + x2 * x2;
     } while (r2 >= 1.0 || r2 == 0.0);
     double f = sqrt(-2.0 * log(r2) / r2);
@@ -79,10 +88,25 @@ double core_rng_gauss(core_rng *rng)
     return f * x2;
 }
 
+uint32_t core_rng_u32(core_rng *rng)
+{
+    return next_u32(rng);
+}
+
+double core_rng_double(core_rng *rng)
+{
+    return next_double(rng);
+}
+
+double core_rng_gauss(core_rng *rng)
+{
+    return next_gauss(rng);
+}
+
 void core_noise_normal(core_rng *rng, double mean, double std, double *x, size_t n)
 {
     for (size_t k = 0; k < n; k++) {
-        double g = core_rng_gauss(rng);
+        double g = next_gauss(rng);
         x[k] = mean + std * g;
     }
 }
