@@ -6,9 +6,12 @@
  * standard output. Exit status: 0 success; 2 an invalid request (the problem+json on standard
  * output); 1 an internal failure (a message on standard error). */
 #include <errno.h>
+#include <fcntl.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "api/api.h"
 
@@ -100,8 +103,23 @@ static int parse_count(const char *flag, const char *text, unsigned long long ma
     return 0;
 }
 
+/* A large reply into a pipe goes 64 KiB (the default pipe buffer) at a time, each a wake-up
+ * of the reader: ask Linux for a 1 MiB buffer (the unprivileged maximum by default). Only a
+ * request; elsewhere nothing changes. */
+static void widen_pipe(size_t len)
+{
+#if defined(__linux__)
+    struct stat st;
+    if (len >= ((size_t)1 << 20) && fstat(STDOUT_FILENO, &st) == 0 && S_ISFIFO(st.st_mode))
+        (void)fcntl(STDOUT_FILENO, 1031 /* F_SETPIPE_SZ */, 1 << 20);
+#else
+    (void)len;
+#endif
+}
+
 static int write_reply(const api_reply *rep)
 {
+    widen_pipe(rep->len);
     if (fwrite(rep->body, 1, rep->len, stdout) != rep->len)
         return -1;
     if (rep->len > 0 && rep->body[rep->len - 1] != '\n')
