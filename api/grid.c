@@ -32,6 +32,41 @@ const api_field api_fields_tgrid[] = {
     {NULL, 0, 0, NULL},
 };
 
+/* The last log-spaced grid of up to this many points made by this thread. Requests from one
+ * course or grading script mostly share their grid and differ in the system: for them the
+ * grid is copied instead of recomputed (one pow() per point, a tenth of the work of a small
+ * bode). Thread-local (the daemon's workers each keep their own), a fixed array (nothing to
+ * free when a worker ends), and the same doubles core_grid_log gives (they are its output). */
+#define GRID_MEMO_POINTS 512
+
+typedef struct grid_memo {
+    double lo_exp, hi_exp;
+    size_t n;   /* 0: empty */
+    double w[GRID_MEMO_POINTS];
+} grid_memo;
+
+static _Thread_local grid_memo last_log_grid;
+
+/* core_grid_log(lo_exp, hi_exp, n, w), through last_log_grid. */
+static void grid_log(double lo_exp, double hi_exp, size_t n, double *w)
+{
+    grid_memo *memo = &last_log_grid;
+
+    if (n > GRID_MEMO_POINTS) {
+        core_grid_log(lo_exp, hi_exp, n, w);
+        return;
+    }
+    if (memo->n == n && memo->lo_exp == lo_exp && memo->hi_exp == hi_exp) {
+        memcpy(w, memo->w, n * sizeof *w);
+        return;
+    }
+    core_grid_log(lo_exp, hi_exp, n, w);
+    memcpy(memo->w, w, n * sizeof *w);
+    memo->lo_exp = lo_exp;
+    memo->hi_exp = hi_exp;
+    memo->n = n;
+}
+
 static const char *const spacings[] = {"log", "linear", NULL};
 static const char *const freq_units[] = {"rad/s", "Hz", NULL};
 
@@ -53,7 +88,7 @@ int api_freq_grid(vctx *c, json_t *req, api_call *call)
             c->pr->oom = 1;
             return -1;
         }
-        core_grid_log(lo, hi, call->nw, call->w);
+        grid_log(lo, hi, call->nw, call->w);
         return 0;
     }
     if (json_is_array(v) || api_fast_packed(v, NULL)) {
@@ -104,7 +139,7 @@ int api_freq_grid(vctx *c, json_t *req, api_call *call)
             return -1;
         }
         if (spacing == 0)
-            core_grid_log(log10(start), log10(stop), call->nw, call->w);
+            grid_log(log10(start), log10(stop), call->nw, call->w);
         else
             core_grid_linear(start, stop, call->nw, call->w);
         if (units == 1) {

@@ -40,6 +40,24 @@ static void write_axis(const api_call *call, result *r)
     }
 }
 
+/* 1 if x[0..n-1] has a value that is not finite, else 0. */
+static int has_nonfinite(const double *x, size_t n)
+{
+    for (size_t k = 0; k < n; k++)
+        if (!isfinite(x[k]))
+            return 1;
+    return 0;
+}
+
+/* 1 if x[0..n-1] has a -INFINITY (the dB of a zero magnitude), else 0. */
+static int has_minus_infinity(const double *x, size_t n)
+{
+    for (size_t k = 0; k < n; k++)
+        if (isinf(x[k]) && x[k] < 0)
+            return 1;
+    return 0;
+}
+
 int api_run_bode(const api_call *call, const core_ctl *ctl, result *r)
 {
     const core_ss *sys = &call->sys;
@@ -51,11 +69,12 @@ int api_run_bode(const api_call *call, const core_ctl *ctl, result *r)
     err = response(call, ctl, r, &H);
     if (err != CORE_OK)
         return err;
-    mag = res_doubles(r, nch * N);
-    db = res_doubles(r, nch * N);
-    ph = res_doubles(r, nch * N);
-    if (mag == NULL || db == NULL || ph == NULL)
+    /* magnitude, dB and phase of every channel in one block */
+    mag = res_doubles(r, 3 * nch * N);
+    if (mag == NULL)
         return CORE_ENOMEM;
+    db = mag + nch * N;
+    ph = db + nch * N;
     err = core_bode(sys, call->w, N, H, mag, db, ph);
     if (err != CORE_OK)
         return err;
@@ -66,26 +85,33 @@ int api_run_bode(const api_call *call, const core_ctl *ctl, result *r)
         for (int j = 0; j < sys->m; j++) {
             size_t off = ((size_t)i * (size_t)sys->m + (size_t)j) * N;
             char label[LABEL_MAX], col[LABEL_MAX + 32];
-            api_channel_label(sys, i, j, label, sizeof label);
+            /* The channel's label names CSV columns and warnings only: a JSON reply without
+             * warnings (nearly all of them) never formats it. */
+            int csv = r->want_csv;
+            int bad_mag = has_nonfinite(mag + off, N), bad_db = has_minus_infinity(db + off, N);
+            if (csv || bad_mag || bad_db)
+                api_channel_label(sys, i, j, label, sizeof label);
             res_open_obj(r);
             res_channel_names(r, sys, i, j);
-            snprintf(col, sizeof col, "%s magnitude", label);
-            res_array(r, "magnitude", mag + off, N, col);
-            snprintf(col, sizeof col, "%s magnitude_db", label);
-            res_array(r, "magnitude_db", db + off, N, col);
-            snprintf(col, sizeof col, "%s phase_deg", label);
-            res_array(r, "phase_deg", ph + off, N, col);
+            if (csv)
+                snprintf(col, sizeof col, "%s magnitude", label);
+            res_array(r, "magnitude", mag + off, N, csv ? col : NULL);
+            if (csv)
+                snprintf(col, sizeof col, "%s magnitude_db", label);
+            res_array(r, "magnitude_db", db + off, N, csv ? col : NULL);
+            if (csv)
+                snprintf(col, sizeof col, "%s phase_deg", label);
+            res_array(r, "phase_deg", ph + off, N, csv ? col : NULL);
             res_close_obj(r);
-            snprintf(col, sizeof col, "magnitude of %s", label);
-            res_check_finite(r, col, mag + off, N, "w", call->w,
-                             "a pole on the imaginary axis (or overflow)");
-            snprintf(col, sizeof col, "magnitude_db of %s", label);
-            for (size_t k = 0; k < N; k++) {
-                if (isinf(db[off + k]) && db[off + k] < 0) {
-                    res_check_finite(r, col, db + off, N, "w", call->w,
-                                     "zero on the imaginary axis (or a zero gain)");
-                    break;
-                }
+            if (bad_mag) {
+                snprintf(col, sizeof col, "magnitude of %s", label);
+                res_check_finite(r, col, mag + off, N, "w", call->w,
+                                 "a pole on the imaginary axis (or overflow)");
+            }
+            if (bad_db) {
+                snprintf(col, sizeof col, "magnitude_db of %s", label);
+                res_check_finite(r, col, db + off, N, "w", call->w,
+                                 "zero on the imaginary axis (or a zero gain)");
             }
         }
     }

@@ -8,13 +8,22 @@
  *
  * The elimination is written in real arithmetic on split real/imaginary arrays: C's complex
  * multiply calls a library routine for the NaN/Inf corner cases, which is several times slower
- * than the plain formula in this loop. */
+ * than the plain formula in this loop.
+ *
+ * Small models (a student's second-order system is the typical request) are dominated by fixed
+ * costs, which are cut without changing a single result bit: the plan is one allocation; the
+ * balancing is done in place for n <= 16 by the same iteration as dgebal (powers of two, exact);
+ * n <= 2 skips the Hessenberg reduction (there is nothing to reduce); LAPACK's reduction is
+ * called without workspace queries for n <= 32; single-input models use an elimination
+ * without the loops over right-hand sides, and order 2 a written-out one; hypot() is called
+ * only where |re| and |im| do not decide a comparison on their own. */
 #include "core/freqresp.h"
 
 #include <assert.h>
 #include <float.h>
 #include <lapacke.h>
 #include <math.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -32,25 +41,137 @@ struct core_freqresp_plan {
     double *r_re, *r_im;  /* n: the row carried down the elimination */
     double *x_re, *x_im;  /* n*m: right-hand sides, then the solution */
     double *y_re, *y_im;  /* m: right-hand side carried with r */
+    double complex *point; /* p*m: one frequency's response, for core_freqresp */
+    /* Workspace of the reduction (column-major copies at the LAPACK boundary). */
+    double *a_cm, *b_cm, *c_cm; /* n*n, n*m, p*n */
+    double *scale, *tau;        /* n each */
+    double *work;               /* lwork */
+    lapack_int lwork;
 };
 
+/* The plan and every array it points to are one allocation (a plan is made per request, and
+ * per analysis several times; the arrays are small for the models students send). */
 void core_freqresp_plan_free(core_freqresp_plan *plan)
 {
-    if (plan == NULL)
-        return;
-    free(plan->h);
-    free(plan->bt);
-    free(plan->ct);
-    free(plan->d);
-    free(plan->u_re);
-    free(plan->u_im);
-    free(plan->r_re);
-    free(plan->r_im);
-    free(plan->x_re);
-    free(plan->x_im);
-    free(plan->y_re);
-    free(plan->y_im);
     free(plan);
+}
+
+/* Up to this order the scaling of the balancing (LAPACK dgebal, job 'S') is done here rather
+ * than by the library call, whose fixed cost (argument checks, machine-constant queries, one
+ * BLAS call per norm) is most of the plan's time for a second-order model. */
+#define BALANCE_INLINE_MAX 16
+/* Up to this order LAPACK's Hessenberg reduction and its application to B and C run
+ * unblocked whatever the workspace (their block size from ilaenv is 32): they are called
+ * directly with a workspace in the plan, without the workspace queries of LAPACKE. */
+#define HESSENBERG_UNBLOCKED_MAX 32
+
+/* Euclidean norm of x[0], x[inc], ... (n terms), accumulated as the x86-64 BLAS dnrm2 kernel
+ * of OpenBLAS does: squares and sums in extended precision, four partial sums over blocks of
+ * eight (terms 8q + r go to sum r mod 4), the remainder into the first, the square root taken
+ * before rounding to double. balance_scale uses it so that its decisions agree with dgebal's;
+ * where long double is double or another BLAS is linked, the norms may differ in the last bit,
+ * which can only move a decision that is a tie within rounding (see balance_scale). */
+static double norm2_like_blas(const double *x, size_t inc, int n)
+{
+    long double acc[4] = {0.0L, 0.0L, 0.0L, 0.0L};
+    int j = 0;
+    if (n == 1)
+        return fabs(x[0]);
+    for (; j + 8 <= n; j += 8)
+        for (int q = 0; q < 8; q++) {
+            long double v = x[(size_t)(j + q) * inc];
+            acc[q & 3] += v * v;
+        }
+    for (; j < n; j++) {
+        long double v = x[(size_t)j * inc];
+        acc[0] += v * v;
+    }
+    return (double)sqrtl(acc[3] + ((acc[2] + acc[0]) + acc[1]));
+}
+
+/* Index-free max |x[k * inc]| over n terms (the value of BLAS idamax's entry). */
+static double max_abs(const double *x, size_t inc, int n)
+{
+    double best = 0.0;
+    for (int k = 0; k < n; k++) {
+        double v = fabs(x[(size_t)k * inc]);
+        if (v > best)
+            best = v;
+    }
+    return best;
+}
+
+/* The scaling step of LAPACK dgebal (job 'S', ILO = 1, IHI = n) on the column-major n x n
+ * matrix a: the same iteration (norms of row and column i including the diagonal, powers of
+ * two, the 0.95 convergence factor and the same over/underflow guards), so the same scale.
+ * Every operation on a is a multiplication by a power of two, exact without over/underflow,
+ * and so is A <- T^-1 A T itself: whatever scale is chosen, the balanced matrix is similar to
+ * A to the last bit, and a different choice in a tie could only change which equally balanced
+ * matrix the solver sees. a must be finite. */
+static void balance_scale(int n, double *a, double *scale)
+{
+    const double radix = 2.0, factor = 0.95;
+    const double sfmin1 = DBL_MIN / DBL_EPSILON; /* dlamch('S') / dlamch('P') = 2^-970 */
+    const double sfmax1 = 1.0 / sfmin1;
+    const double sfmin2 = sfmin1 * radix;
+    const double sfmax2 = 1.0 / sfmin2;
+    size_t ld = (size_t)n;
+    int noconv;
+
+    for (int i = 0; i < n; i++)
+        scale[i] = 1.0;
+    do {
+        noconv = 0;
+        for (int i = 0; i < n; i++) {
+            double c = norm2_like_blas(a + (size_t)i * ld, 1, n); /* column i */
+            double r = norm2_like_blas(a + i, ld, n);             /* row i */
+            double ca = max_abs(a + (size_t)i * ld, 1, n);
+            double ra = max_abs(a + i, ld, n);
+            if (c == 0.0 || r == 0.0)
+                continue;
+            double g = r / radix, f = 1.0, s = c + r;
+            while (!(c >= g || fmax(f, fmax(c, ca)) >= sfmax2 ||
+                     fmin(r, fmin(g, ra)) <= sfmin2)) {
+                f *= radix;
+                c *= radix;
+                ca *= radix;
+                r /= radix;
+                g /= radix;
+                ra /= radix;
+            }
+            g = c / radix;
+            while (!(g < r || fmax(r, ra) >= sfmax2 ||
+                     fmin(fmin(f, c), fmin(g, ca)) <= sfmin2)) {
+                f /= radix;
+                c /= radix;
+                g /= radix;
+                ca /= radix;
+                r *= radix;
+                ra *= radix;
+            }
+            if (c + r >= factor * s)
+                continue;
+            if (f < 1.0 && scale[i] < 1.0 && f * scale[i] <= sfmin1)
+                continue;
+            if (f > 1.0 && scale[i] > 1.0 && scale[i] >= sfmax1 / f)
+                continue;
+            g = 1.0 / f;
+            scale[i] *= f;
+            noconv = 1;
+            for (int j = 0; j < n; j++)
+                a[(size_t)j * ld + i] *= g;
+            for (int j = 0; j < n; j++)
+                a[(size_t)i * ld + j] *= f;
+        }
+    } while (noconv);
+}
+
+static int all_finite(const double *x, size_t count)
+{
+    for (size_t k = 0; k < count; k++)
+        if (!isfinite(x[k]))
+            return 0;
+    return 1;
 }
 
 /* Balances and reduces the state part of plan (n > 0), from sys. Column-major at the LAPACK
@@ -58,15 +179,8 @@ void core_freqresp_plan_free(core_freqresp_plan *plan)
 static int plan_hessenberg(core_freqresp_plan *plan, const core_ss *sys)
 {
     int n = plan->n, m = plan->m, p = plan->p;
-    size_t nn = (size_t)n * (size_t)n;
-    double *a = malloc(nn * sizeof *a);
-    double *b = malloc((size_t)n * (size_t)m * sizeof *b);
-    double *c = malloc((size_t)p * (size_t)n * sizeof *c);
-    double *scale = malloc((size_t)n * sizeof *scale);
-    double *tau = malloc((size_t)(n > 1 ? n - 1 : 1) * sizeof *tau);
-    int err = CORE_ENOMEM;
-    if (a == NULL || b == NULL || c == NULL || scale == NULL || tau == NULL)
-        goto free_work;
+    double *a = plan->a_cm, *b = plan->b_cm, *c = plan->c_cm, *scale = plan->scale;
+    double *tau = plan->tau;
     /* Column-major copies: a(i,j) = a[j*n + i], b(i,j) = b[j*n + i], c(i,j) = c[j*p + i]. */
     for (int i = 0; i < n; i++)
         for (int j = 0; j < n; j++)
@@ -78,23 +192,41 @@ static int plan_hessenberg(core_freqresp_plan *plan, const core_ss *sys)
         for (int j = 0; j < n; j++)
             c[(size_t)j * p + i] = sys->C[(size_t)i * n + j];
 
-    lapack_int ilo = 1, ihi = n;
-    err = CORE_ENUMERIC;
-    if (LAPACKE_dgebal(LAPACK_COL_MAJOR, 'S', n, a, n, &ilo, &ihi, scale) != 0)
-        goto free_work;
+    if (n <= BALANCE_INLINE_MAX && all_finite(a, (size_t)n * (size_t)n)) {
+        balance_scale(n, a, scale);
+    } else {
+        lapack_int ilo = 1, ihi = n;
+        if (LAPACKE_dgebal(LAPACK_COL_MAJOR, 'S', n, a, n, &ilo, &ihi, scale) != 0)
+            return CORE_ENUMERIC;
+    }
     for (int i = 0; i < n; i++) {
         for (int j = 0; j < m; j++)
             b[(size_t)j * n + i] /= scale[i];
         for (int k = 0; k < p; k++)
             c[(size_t)i * p + k] *= scale[i];
     }
-    if (n > 1) {
+    /* For n <= 2 the matrix is already Hessenberg: dgehrd's only reflector has order 1, so
+     * tau = 0 and Q = I, and dormhr leaves B and C as they are. */
+    if (n > 2 && n <= HESSENBERG_UNBLOCKED_MAX) {
+        lapack_int ln = n, lm = m, lp = p, one = 1, info = 0;
+        LAPACK_dgehrd(&ln, &one, &ln, a, &ln, tau, plan->work, &plan->lwork, &info);
+        if (info != 0)
+            return CORE_ENUMERIC;
+        LAPACK_dormhr("L", "T", &ln, &lm, &one, &ln, a, &ln, tau, b, &ln, plan->work,
+                      &plan->lwork, &info);
+        if (info != 0)
+            return CORE_ENUMERIC;
+        LAPACK_dormhr("R", "N", &lp, &ln, &one, &ln, a, &ln, tau, c, &lp, plan->work,
+                      &plan->lwork, &info);
+        if (info != 0)
+            return CORE_ENUMERIC;
+    } else if (n > 2) {
         if (LAPACKE_dgehrd(LAPACK_COL_MAJOR, n, 1, n, a, n, tau) != 0)
-            goto free_work;
+            return CORE_ENUMERIC;
         if (LAPACKE_dormhr(LAPACK_COL_MAJOR, 'L', 'T', n, m, 1, n, a, n, tau, b, n) != 0)
-            goto free_work;
+            return CORE_ENUMERIC;
         if (LAPACKE_dormhr(LAPACK_COL_MAJOR, 'R', 'N', p, n, 1, n, a, n, tau, c, p) != 0)
-            goto free_work;
+            return CORE_ENUMERIC;
     }
     plan->hnorm = 0.0;
     for (int i = 0; i < n; i++) {
@@ -113,14 +245,15 @@ static int plan_hessenberg(core_freqresp_plan *plan, const core_ss *sys)
     for (int i = 0; i < p; i++)
         for (int j = 0; j < n; j++)
             plan->ct[(size_t)i * n + j] = c[(size_t)j * p + i];
-    err = CORE_OK;
-free_work:
-    free(a);
-    free(b);
-    free(c);
-    free(scale);
-    free(tau);
-    return err;
+    return CORE_OK;
+}
+
+/* Hands out consecutive pieces of one block of doubles. */
+static double *carve(double **next, size_t count)
+{
+    double *x = *next;
+    *next += count;
+    return x;
 }
 
 int core_freqresp_plan_new(const core_ss *sys, core_freqresp_plan **out)
@@ -128,44 +261,62 @@ int core_freqresp_plan_new(const core_ss *sys, core_freqresp_plan **out)
     *out = NULL;
     if (sys == NULL || sys->m <= 0 || sys->p <= 0 || sys->n < 0)
         return CORE_EINVAL;
-    core_freqresp_plan *plan = calloc(1, sizeof *plan);
-    if (plan == NULL)
-        return CORE_ENOMEM;
     int n = sys->n, m = sys->m, p = sys->p;
     size_t sn = (size_t)n, sm = (size_t)m, sp = (size_t)p;
+    int lwork = n > m ? n : m;
+    if (p > lwork)
+        lwork = p;
+    size_t lw = n > 2 && n <= HESSENBERG_UNBLOCKED_MAX ? (size_t)lwork : 0;
+    /* In doubles: h u_re u_im a_cm (n*n each), bt x_re x_im b_cm (n*m), ct c_cm (p*n), d (p*m),
+     * point (2 p*m), r_re r_im scale tau (n), y_re y_im (m), work. */
+    size_t count = 4 * sn * sn + 4 * sn * sm + 2 * sp * sn + 3 * sp * sm + 4 * sn + 2 * sm + lw;
+    /* (the same count in floating point, to refuse sizes whose product would wrap) */
+    double estimate = 4.0 * sn * sn + 4.0 * sn * sm + 2.0 * sp * sn + 3.0 * sp * sm +
+                      4.0 * sn + 2.0 * sm + (double)lw;
+    if (estimate * sizeof(double) > 0.25 * (double)SIZE_MAX)
+        return CORE_ENOMEM;
+    /* The doubles follow the struct, aligned for double complex. */
+    size_t head = (sizeof(core_freqresp_plan) + sizeof(double complex) - 1) /
+                  sizeof(double complex) * sizeof(double complex);
+    core_freqresp_plan *plan = malloc(head + count * sizeof(double));
+    if (plan == NULL)
+        return CORE_ENOMEM;
+    memset(plan, 0, sizeof *plan);
     plan->n = n;
     plan->m = m;
     plan->p = p;
-    int err = CORE_ENOMEM;
-    plan->d = malloc(sp * sm * sizeof *plan->d);
-    plan->y_re = malloc(sm * sizeof(double));
-    plan->y_im = malloc(sm * sizeof(double));
-    if (plan->d == NULL || plan->y_re == NULL || plan->y_im == NULL)
-        goto free_plan;
+    plan->lwork = (lapack_int)lw;
+    double *next = (double *)(void *)((char *)plan + head);
+    plan->point = (double complex *)(void *)carve(&next, 2 * sp * sm);
+    plan->d = carve(&next, sp * sm);
+    plan->y_re = carve(&next, sm);
+    plan->y_im = carve(&next, sm);
     memcpy(plan->d, sys->D, sp * sm * sizeof *plan->d);
     if (n > 0) {
-        plan->h = malloc(sn * sn * sizeof(double));
-        plan->bt = malloc(sn * sm * sizeof(double));
-        plan->ct = malloc(sp * sn * sizeof(double));
-        plan->u_re = malloc(sn * sn * sizeof(double));
-        plan->u_im = malloc(sn * sn * sizeof(double));
-        plan->r_re = malloc(sn * sizeof(double));
-        plan->r_im = malloc(sn * sizeof(double));
-        plan->x_re = malloc(sn * sm * sizeof(double));
-        plan->x_im = malloc(sn * sm * sizeof(double));
-        if (plan->h == NULL || plan->bt == NULL || plan->ct == NULL || plan->u_re == NULL
-            || plan->u_im == NULL || plan->r_re == NULL || plan->r_im == NULL
-            || plan->x_re == NULL || plan->x_im == NULL)
-            goto free_plan;
-        err = plan_hessenberg(plan, sys);
-        if (err != CORE_OK)
-            goto free_plan;
+        plan->h = carve(&next, sn * sn);
+        plan->bt = carve(&next, sn * sm);
+        plan->ct = carve(&next, sp * sn);
+        plan->u_re = carve(&next, sn * sn);
+        plan->u_im = carve(&next, sn * sn);
+        plan->r_re = carve(&next, sn);
+        plan->r_im = carve(&next, sn);
+        plan->x_re = carve(&next, sn * sm);
+        plan->x_im = carve(&next, sn * sm);
+        plan->a_cm = carve(&next, sn * sn);
+        plan->b_cm = carve(&next, sn * sm);
+        plan->c_cm = carve(&next, sp * sn);
+        plan->scale = carve(&next, sn);
+        plan->tau = carve(&next, sn);
+        plan->work = carve(&next, lw);
+        int err = plan_hessenberg(plan, sys);
+        if (err != CORE_OK) {
+            free(plan);
+            return err;
+        }
     }
+    assert(next <= (double *)(void *)((char *)plan + head) + count);
     *out = plan;
     return CORE_OK;
-free_plan:
-    core_freqresp_plan_free(plan);
-    return err;
 }
 
 /* Solves (sI - H) X = Bt into plan->x_re/x_im. Returns CORE_ESINGULAR when a pivot vanishes
@@ -174,6 +325,27 @@ free_plan:
  * Row k of the triangular factor U is stored at u[k*n + j] for j >= k. The elimination keeps
  * one "carried" row r: at step k it is row k of the partially reduced matrix, and row k+1 of
  * sI - H is still untouched, so only these two rows take part. */
+/* x > hypot(re, im) for x >= 0, deciding from |re| and |im| alone where that is certain
+ * (hypot lies between max(|re|, |im|) and |re| + |im|) and calling hypot only in between: the
+ * same answer as the comparison with hypot itself, at a fraction of its cost. */
+static int exceeds_modulus(double x, double re, double im)
+{
+    double are = fabs(re), aim = fabs(im);
+    if (x <= are || x <= aim)
+        return 0;
+    if (x > are + aim)
+        return 1;
+    return x > hypot(re, im);
+}
+
+/* hypot(re, im) <= tiny, from |re| and |im| where one of them alone exceeds tiny. */
+static int modulus_within(double re, double im, double tiny)
+{
+    if (fabs(re) > tiny || fabs(im) > tiny)
+        return 0;
+    return hypot(re, im) <= tiny;
+}
+
 static int solve_hessenberg(core_freqresp_plan *plan, double s_re, double s_im)
 {
     int n = plan->n, m = plan->m;
@@ -182,7 +354,9 @@ static int solve_hessenberg(core_freqresp_plan *plan, double s_re, double s_im)
     double *r_re = plan->r_re, *r_im = plan->r_im;
     double *x_re = plan->x_re, *x_im = plan->x_im;
     double *y_re = plan->y_re, *y_im = plan->y_im;
-    double tiny = DBL_EPSILON * (hypot(s_re, s_im) + plan->hnorm);
+    /* |s| (exactly hypot's value on the axes, where the response is evaluated) */
+    double s_abs = s_re == 0.0 ? fabs(s_im) : s_im == 0.0 ? fabs(s_re) : hypot(s_re, s_im);
+    double tiny = DBL_EPSILON * (s_abs + plan->hnorm);
     int singular = 0;
 
     /* r = row 0 of sI - H, y = row 0 of Bt. */
@@ -203,7 +377,7 @@ static int solve_hessenberg(core_freqresp_plan *plan, double s_re, double s_im)
         const double *bnext = plan->bt + (size_t)(k + 1) * m;
         /* Entry (k+1, k) of sI - H is -h(k+1,k), real. */
         double sub = -next[k];
-        if (fabs(sub) > hypot(r_re[k], r_im[k])) {
+        if (exceeds_modulus(fabs(sub), r_re[k], r_im[k])) {
             /* Pivot on row k+1 (real except its diagonal): it becomes U row k and the carried
              * row is eliminated against it. l = r_k / sub (complex / real). */
             double l_re = r_re[k] / sub, l_im = r_im[k] / sub;
@@ -269,7 +443,7 @@ static int solve_hessenberg(core_freqresp_plan *plan, double s_re, double s_im)
         x_im[(size_t)(n - 1) * m + c] = y_im[c];
     }
     for (int k = 0; k < n; k++)
-        if (hypot(u_re[(size_t)k * n + k], u_im[(size_t)k * n + k]) <= tiny)
+        if (modulus_within(u_re[(size_t)k * n + k], u_im[(size_t)k * n + k], tiny))
             singular = 1;
     if (singular)
         return CORE_ESINGULAR;
@@ -294,6 +468,186 @@ static int solve_hessenberg(core_freqresp_plan *plan, double s_re, double s_im)
     return CORE_OK;
 }
 
+/* solve_hessenberg for one input (m == 1), operation for operation the same arithmetic (so
+ * the same bits, zero terms included), without the loops over right-hand sides: for the
+ * small single-input models of most requests the generic loops cost more than the
+ * arithmetic. */
+static int solve_hessenberg_siso(core_freqresp_plan *plan, double s_re, double s_im)
+{
+    int n = plan->n;
+    const double *h = plan->h, *bt = plan->bt;
+    double *restrict u_re = plan->u_re, *restrict u_im = plan->u_im;
+    double *restrict r_re = plan->r_re, *restrict r_im = plan->r_im;
+    double *restrict x_re = plan->x_re, *restrict x_im = plan->x_im;
+    double s_abs = s_re == 0.0 ? fabs(s_im) : s_im == 0.0 ? fabs(s_re) : hypot(s_re, s_im);
+    double tiny = DBL_EPSILON * (s_abs + plan->hnorm);
+    int singular = 0;
+
+    for (int j = 0; j < n; j++) {
+        r_re[j] = -h[j];
+        r_im[j] = 0.0;
+    }
+    r_re[0] += s_re;
+    r_im[0] += s_im;
+    double y_re = bt[0], y_im = 0.0;
+    for (int k = 0; k < n - 1; k++) {
+        const double *next = h + (size_t)(k + 1) * n;
+        double *uk_re = u_re + (size_t)k * n, *uk_im = u_im + (size_t)k * n;
+        double bnext = bt[k + 1];
+        double sub = -next[k];
+        /* column k + 1: the diagonal of sI - H, -h + s (its imaginary part 0 + s_im) */
+        double d_re = -next[k + 1] + s_re, d_im = 0.0 + s_im;
+        if (exceeds_modulus(fabs(sub), r_re[k], r_im[k])) {
+            double l_re = r_re[k] / sub, l_im = r_im[k] / sub;
+            uk_re[k] = sub;
+            uk_im[k] = 0.0;
+            uk_re[k + 1] = d_re;
+            uk_im[k + 1] = d_im;
+            r_re[k + 1] = r_re[k + 1] - (l_re * d_re - l_im * d_im);
+            r_im[k + 1] = r_im[k + 1] - (l_re * d_im + l_im * d_re);
+            for (int j = k + 2; j < n; j++) {
+                double v_re = -next[j], v_im = 0.0;
+                double o_re = r_re[j], o_im = r_im[j];
+                uk_re[j] = v_re;
+                uk_im[j] = v_im;
+                r_re[j] = o_re - (l_re * v_re - l_im * v_im);
+                r_im[j] = o_im - (l_re * v_im + l_im * v_re);
+            }
+            x_re[k] = bnext;
+            x_im[k] = 0.0;
+            y_re = y_re - l_re * bnext;
+            y_im = y_im - l_im * bnext;
+        } else {
+            double p_re = r_re[k], p_im = r_im[k];
+            double den = p_re * p_re + p_im * p_im;
+            if (den == 0.0) {
+                singular = 1;
+                den = 1.0;
+            }
+            double l_re = sub * p_re / den, l_im = -sub * p_im / den;
+            uk_re[k] = p_re;
+            uk_im[k] = p_im;
+            {
+                double o_re = r_re[k + 1], o_im = r_im[k + 1];
+                uk_re[k + 1] = o_re;
+                uk_im[k + 1] = o_im;
+                r_re[k + 1] = d_re - (l_re * o_re - l_im * o_im);
+                r_im[k + 1] = d_im - (l_re * o_im + l_im * o_re);
+            }
+            for (int j = k + 2; j < n; j++) {
+                double o_re = r_re[j], o_im = r_im[j];
+                double v_re = -next[j], v_im = 0.0;
+                uk_re[j] = o_re;
+                uk_im[j] = o_im;
+                r_re[j] = v_re - (l_re * o_re - l_im * o_im);
+                r_im[j] = v_im - (l_re * o_im + l_im * o_re);
+            }
+            x_re[k] = y_re;
+            x_im[k] = y_im;
+            double o_re = y_re, o_im = y_im;
+            y_re = bnext - (l_re * o_re - l_im * o_im);
+            y_im = -(l_re * o_im + l_im * o_re);
+        }
+    }
+    u_re[(size_t)(n - 1) * n + n - 1] = r_re[n - 1];
+    u_im[(size_t)(n - 1) * n + n - 1] = r_im[n - 1];
+    x_re[n - 1] = y_re;
+    x_im[n - 1] = y_im;
+    for (int k = 0; k < n; k++)
+        if (modulus_within(u_re[(size_t)k * n + k], u_im[(size_t)k * n + k], tiny))
+            singular = 1;
+    if (singular)
+        return CORE_ESINGULAR;
+    for (int k = n - 1; k >= 0; k--) {
+        const double *uk_re = u_re + (size_t)k * n, *uk_im = u_im + (size_t)k * n;
+        double p_re = uk_re[k], p_im = uk_im[k];
+        double den = p_re * p_re + p_im * p_im;
+        double i_re = p_re / den, i_im = -p_im / den;
+        double a_re = x_re[k], a_im = x_im[k];
+        for (int j = k + 1; j < n; j++) {
+            double xr = x_re[j], xi = x_im[j];
+            a_re -= uk_re[j] * xr - uk_im[j] * xi;
+            a_im -= uk_re[j] * xi + uk_im[j] * xr;
+        }
+        x_re[k] = a_re * i_re - a_im * i_im;
+        x_im[k] = a_re * i_im + a_im * i_re;
+    }
+    return CORE_OK;
+}
+
+/* H(s) of a single-input, single-output plan of order 2: solve_hessenberg_siso with n = 2
+ * written out (one elimination step, two back substitutions), the same operations in the
+ * same order, plus the output C x + D of core_freqresp_eval. Without loops and workspace the
+ * evaluations of neighbouring frequencies overlap in the processor, which the chain of
+ * dependent divisions otherwise leaves idle. Returns CORE_OK or CORE_ESINGULAR (*H untouched). */
+static int eval_siso_order2(const core_freqresp_plan *plan, double s_re, double s_im,
+                            double complex *H)
+{
+    const double *h = plan->h, *bt = plan->bt, *ct = plan->ct;
+    double s_abs = s_re == 0.0 ? fabs(s_im) : s_im == 0.0 ? fabs(s_re) : hypot(s_re, s_im);
+    double tiny = DBL_EPSILON * (s_abs + plan->hnorm);
+    int singular = 0;
+    double r0_re = -h[0] + s_re, r0_im = 0.0 + s_im; /* row 0 of sI - H */
+    double r1_re = -h[1], r1_im = 0.0;
+    double sub = -h[2];
+    double d_re = -h[3] + s_re, d_im = 0.0 + s_im;   /* entry (1, 1) of sI - H */
+    double u00_re, u00_im, u01_re, u01_im, x0_re, x0_im, y_re, y_im;
+    if (exceeds_modulus(fabs(sub), r0_re, r0_im)) {
+        double l_re = r0_re / sub, l_im = r0_im / sub;
+        u00_re = sub;
+        u00_im = 0.0;
+        u01_re = d_re;
+        u01_im = d_im;
+        double o_re = r1_re, o_im = r1_im;
+        r1_re = o_re - (l_re * d_re - l_im * d_im);
+        r1_im = o_im - (l_re * d_im + l_im * d_re);
+        x0_re = bt[1];
+        x0_im = 0.0;
+        y_re = bt[0] - l_re * bt[1];
+        y_im = 0.0 - l_im * bt[1];
+    } else {
+        double den = r0_re * r0_re + r0_im * r0_im;
+        if (den == 0.0) {
+            singular = 1;
+            den = 1.0;
+        }
+        double l_re = sub * r0_re / den, l_im = -sub * r0_im / den;
+        u00_re = r0_re;
+        u00_im = r0_im;
+        u01_re = r1_re;
+        u01_im = r1_im;
+        double o_re = r1_re, o_im = r1_im;
+        r1_re = d_re - (l_re * o_re - l_im * o_im);
+        r1_im = d_im - (l_re * o_im + l_im * o_re);
+        x0_re = bt[0];
+        x0_im = 0.0;
+        y_re = bt[1] - (l_re * x0_re - l_im * x0_im);
+        y_im = -(l_re * x0_im + l_im * x0_re);
+    }
+    if (modulus_within(u00_re, u00_im, tiny) || modulus_within(r1_re, r1_im, tiny))
+        singular = 1;
+    if (singular)
+        return CORE_ESINGULAR;
+    double den1 = r1_re * r1_re + r1_im * r1_im;
+    double i1_re = r1_re / den1, i1_im = -r1_im / den1;
+    double x1_re = y_re * i1_re - y_im * i1_im;
+    double x1_im = y_re * i1_im + y_im * i1_re;
+    double den0 = u00_re * u00_re + u00_im * u00_im;
+    double i0_re = u00_re / den0, i0_im = -u00_im / den0;
+    double a_re = x0_re, a_im = x0_im;
+    a_re -= u01_re * x1_re - u01_im * x1_im;
+    a_im -= u01_re * x1_im + u01_im * x1_re;
+    x0_re = a_re * i0_re - a_im * i0_im;
+    x0_im = a_re * i0_im + a_im * i0_re;
+    double o_re = plan->d[0], o_im = 0.0;
+    o_re += ct[0] * x0_re;
+    o_im += ct[0] * x0_im;
+    o_re += ct[1] * x1_re;
+    o_im += ct[1] * x1_im;
+    *H = CMPLX(o_re, o_im);
+    return CORE_OK;
+}
+
 int core_freqresp_eval(core_freqresp_plan *plan, double complex s, double complex *H)
 {
     assert(plan != NULL && H != NULL);
@@ -303,7 +657,10 @@ int core_freqresp_eval(core_freqresp_plan *plan, double complex s, double comple
             H[i] = CMPLX(plan->d[i], 0.0);
         return CORE_OK;
     }
-    int err = solve_hessenberg(plan, creal(s), cimag(s));
+    if (n == 2 && m == 1 && p == 1 && eval_siso_order2(plan, creal(s), cimag(s), H) == CORE_OK)
+        return CORE_OK;
+    int err = m == 1 ? solve_hessenberg_siso(plan, creal(s), cimag(s))
+                     : solve_hessenberg(plan, creal(s), cimag(s));
     if (err != CORE_OK) {
         for (int i = 0; i < p * m; i++)
             H[i] = CMPLX(INFINITY, 0.0);
@@ -335,15 +692,18 @@ int core_freqresp(const core_ss *sys, const double *w, size_t nw, double complex
     if (err != CORE_OK)
         return err;
     size_t pm = (size_t)sys->p * (size_t)sys->m;
-    double complex *point = malloc(pm * sizeof *point);
+    double complex *point = plan->point;
     size_t bad = 0;
-    err = CORE_ENOMEM;
-    if (point == NULL)
-        goto free_plan;
     for (size_t k = 0; k < nw; k++) {
         if ((k & 1023) == 1023 && core_ctl_poll(ctl, (double)k / (double)nw)) {
             err = CORE_ECANCELED;
-            goto free_point;
+            goto free_plan;
+        }
+        if (pm == 1) {
+            /* one channel: channel-major is the order of the frequencies */
+            if (core_freqresp_eval(plan, CMPLX(0.0, w[k]), &H[k]) != CORE_OK)
+                bad++;
+            continue;
         }
         if (core_freqresp_eval(plan, CMPLX(0.0, w[k]), point) != CORE_OK)
             bad++;
@@ -353,8 +713,6 @@ int core_freqresp(const core_ss *sys, const double *w, size_t nw, double complex
     if (nonfinite != NULL)
         *nonfinite = bad;
     err = CORE_OK;
-free_point:
-    free(point);
 free_plan:
     core_freqresp_plan_free(plan);
     return err;
@@ -369,6 +727,18 @@ static int is_finite_c(double complex z)
 static double branch_shift(double phase_deg, double target_deg)
 {
     return 360.0 * round((target_deg - phase_deg) / 360.0);
+}
+
+/* branch_shift for the next point of an unwrapped curve, which is nearly always within
+ * 180 degrees of the last: then (prev - raw) / 360 rounds to a zero of the sign of
+ * prev - raw (|d| <= 180 - ulp gives |d / 360| < 0.5 after rounding), which is returned
+ * without the division and round(). The same value as branch_shift in every case. */
+static double unwrap_shift(double phase_deg, double prev_deg)
+{
+    double d = prev_deg - phase_deg;
+    if (fabs(d) < 180.0)
+        return copysign(0.0, d);
+    return 360.0 * round(d / 360.0);
 }
 
 int core_bode(const core_ss *sys, const double *w, size_t nw, const double complex *H,
@@ -419,7 +789,7 @@ int core_bode(const core_ss *sys, const double *w, size_t nw, const double compl
                 if (!have_prev)
                     ph = raw + branch_shift(raw, target);
                 else
-                    ph = raw + branch_shift(raw, prev);
+                    ph = raw + unwrap_shift(raw, prev);
                 phase_deg[base + k] = ph;
                 prev = ph;
                 have_prev = 1;

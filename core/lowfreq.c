@@ -36,13 +36,10 @@ int core_lowfreq_reldeg(const core_ss *sys, int out_i, int in_j, int *reldeg, do
     }
     if (n == 0)
         return CORE_OK;
-    double *v = malloc((size_t)n * sizeof *v);   /* A^(r-1) b */
-    double *t = malloc((size_t)n * sizeof *t);
-    if (v == NULL || t == NULL) {
-        free(v);
-        free(t);
+    double *v = malloc(2 * (size_t)n * sizeof *v); /* A^(r-1) b, then room for the next */
+    if (v == NULL)
         return CORE_ENOMEM;
-    }
+    double *t = v + n;
     const double *c = sys->C + (size_t)out_i * n;
     double cn = 0.0, vn = 0.0;
     for (int k = 0; k < n; k++) {
@@ -72,7 +69,6 @@ int core_lowfreq_reldeg(const core_ss *sys, int out_i, int in_j, int *reldeg, do
         bound *= an;
     }
     free(v);
-    free(t);
     return CORE_OK;
 }
 
@@ -81,19 +77,38 @@ int core_lowfreq_reldeg(const core_ss *sys, int out_i, int in_j, int *reldeg, do
 static double balanced_norm(const core_ss *sys)
 {
     int n = sys->n;
+    size_t nn = (size_t)n * (size_t)n;
     if (n == 0)
         return 0.0;
-    double *a = malloc((size_t)n * (size_t)n * sizeof *a);
-    double *scale = malloc((size_t)n * sizeof *scale);
+    /* The column-major copy LAPACKE_dgebal would make of the row-major A, in one block with
+     * the scale, and the routine called directly: the same balanced matrix. */
+    double *a = malloc((nn + (size_t)n) * sizeof *a);
+    double *scale = a + nn;
     double result = 0.0;
-    if (a != NULL && scale != NULL) {
-        memcpy(a, sys->A, (size_t)n * (size_t)n * sizeof *a);
-        lapack_int ilo = 1, ihi = n;
-        if (LAPACKE_dgebal(LAPACK_ROW_MAJOR, 'B', n, a, n, &ilo, &ihi, scale) == 0)
-            result = norm1(a, n, n);
+    if (a == NULL)
+        return 0.0;
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j < n; j++)
+            a[(size_t)j * n + i] = sys->A[(size_t)i * n + j];
+    int finite = 1; /* LAPACKE refuses a NaN (its check) */
+    for (size_t k = 0; k < nn; k++)
+        if (isnan(a[k]))
+            finite = 0;
+    if (finite) {
+        lapack_int ln = n, ilo = 1, ihi = n, info = 0;
+        LAPACK_dgebal("B", &ln, a, &ln, &ilo, &ihi, scale, &info);
+        if (info == 0) {
+            /* the 1-norm: the largest column sum, each column summed down its rows */
+            for (int j = 0; j < n; j++) {
+                double col = 0.0;
+                for (int i = 0; i < n; i++)
+                    col += fabs(a[(size_t)j * n + i]);
+                if (col > result)
+                    result = col;
+            }
+        }
     }
     free(a);
-    free(scale);
     return result;
 }
 
