@@ -3,6 +3,7 @@
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "api/internal.h"
 #include "core/freqresp.h"
@@ -27,9 +28,57 @@ static int response(const api_call *call, const core_ctl *ctl, result *r, double
     return CORE_OK;
 }
 
+/* The JSON text of the last frequency axis of up to this many points written by this thread.
+ * The axis of a request that shares its grid with the previous one (a course's requests
+ * differ in the system, rarely in the grid) is copied instead of formatted again: the same
+ * bytes, since they are what api_buf_doubles wrote for the same doubles. Thread-local, fixed
+ * arrays (nothing to free when a worker ends). */
+#define AXIS_MEMO_POINTS 512
+#define AXIS_MEMO_BYTES (AXIS_MEMO_POINTS * 24)
+
+typedef struct axis_memo {
+    size_t n;     /* 0: empty */
+    size_t len;   /* bytes of text */
+    double w[AXIS_MEMO_POINTS];
+    char text[AXIS_MEMO_BYTES];
+} axis_memo;
+
+static _Thread_local axis_memo last_axis;
+
+/* "w": [...] of call->w (JSON), through last_axis, and its CSV column. */
+static void write_w(const api_call *call, result *r)
+{
+    axis_memo *memo = &last_axis;
+    size_t n = call->nw;
+
+    if (!r->want_json || n == 0 || n > AXIS_MEMO_POINTS) {
+        res_array(r, "w", call->w, n, "w");
+        return;
+    }
+    if (memo->n != n || memcmp(memo->w, call->w, n * sizeof *call->w) != 0) {
+        api_buf text;
+        api_buf_init(&text, AXIS_MEMO_BYTES - 1);
+        if (api_buf_doubles(&text, call->w, n, 1) != 0) {
+            /* longer than the memo (or out of memory): written directly */
+            api_buf_free(&text);
+            memo->n = 0;
+            res_array(r, "w", call->w, n, "w");
+            return;
+        }
+        memcpy(memo->text, text.data, text.len);
+        memo->len = text.len;
+        memcpy(memo->w, call->w, n * sizeof *call->w);
+        memo->n = n;
+        api_buf_free(&text);
+    }
+    res_key(r, "w");
+    res_raw(r, memo->text, memo->len);
+    res_column(r, "w", call->w, n);
+}
+
 static void write_axis(const api_call *call, result *r)
 {
-    res_array(r, "w", call->w, call->nw, "w");
+    write_w(call, r);
     if (call->w_hz) {
         double *f = res_doubles(r, call->nw);
         if (f == NULL)
