@@ -11,18 +11,27 @@
 
 #define LABEL_MAX 200
 
+/* H(jw) of every channel of call->sys on call->w into h (nch * nw entries). */
+static int response_into(const api_call *call, const core_ctl *ctl, double complex *h)
+{
+    size_t nonfinite = 0;
+    int err = core_freqresp(&call->sys, call->w, call->nw, h, &nonfinite, ctl);
+    if (err != CORE_OK && err != CORE_ESINGULAR)
+        return err;
+    return CORE_OK;
+}
+
 /* H(jw) of every channel of call->sys on call->w, owned by r. */
 static int response(const api_call *call, const core_ctl *ctl, result *r, double complex **H)
 {
     size_t nch = (size_t)call->sys.p * (size_t)call->sys.m;
-    size_t nonfinite = 0;
     double complex *h = res_own(r, malloc(nch * call->nw * sizeof *h));
 
     *H = NULL;
     if (h == NULL)
         return CORE_ENOMEM;
-    int err = core_freqresp(&call->sys, call->w, call->nw, h, &nonfinite, ctl);
-    if (err != CORE_OK && err != CORE_ESINGULAR)
+    int err = response_into(call, ctl, h);
+    if (err != CORE_OK)
         return err;
     *H = h;
     return CORE_OK;
@@ -115,15 +124,19 @@ int api_run_bode(const api_call *call, const core_ctl *ctl, result *r)
     double *mag, *db, *ph;
     int err;
 
-    err = response(call, ctl, r, &H);
-    if (err != CORE_OK)
-        return err;
-    /* magnitude, dB and phase of every channel in one block */
-    mag = res_doubles(r, 3 * nch * N);
-    if (mag == NULL)
+    /* H, then magnitude, dB and phase of every channel: one block (not zeroed: core_freqresp
+     * and core_bode write every entry) */
+    if (nch * N > ((size_t)-1 / sizeof(double) - 1) / 5)
         return CORE_ENOMEM;
+    H = res_own(r, malloc((5 * nch * N + 1) * sizeof(double)));
+    if (H == NULL)
+        return CORE_ENOMEM;
+    mag = (double *)(void *)(H + nch * N);
     db = mag + nch * N;
     ph = db + nch * N;
+    err = response_into(call, ctl, H);
+    if (err != CORE_OK)
+        return err;
     err = core_bode(sys, call->w, N, H, mag, db, ph);
     if (err != CORE_OK)
         return err;
