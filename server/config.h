@@ -24,6 +24,7 @@ typedef struct srv_config {
     int max_order;             /* api_limits.max_order */
     uint64_t cache_max_bytes;  /* bound of the cache (bodies) */
     size_t cache_mem_bytes;    /* bound of the in-memory hot cache in front of it; 0: none */
+    int cache_write_share;     /* percent of one core the cache writer may use (1..100) */
     int job_timeout_s;         /* a job running longer fails */
     int job_ttl_s;             /* finished jobs are deleted after this */
     int request_timeout_s;     /* a synchronous analysis running longer answers 503 */

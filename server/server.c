@@ -21,6 +21,7 @@
 #include "api/sha256.h"
 #include "server/assets.h"
 #include "server/headers.h"
+#include "server/keyset.h"
 #include "server/log.h"
 #include "server/memcache.h"
 #include "server/metrics.h"
@@ -45,13 +46,16 @@
  * cache's: its entries are small. */
 #define ALIAS_SHARE 16
 #define MEM_SHARDS 16
-/* Results waiting for the cache writer, at most this many bytes; beyond, workers write
- * themselves (which slows them down to SQLite's pace). */
+/* Results waiting for the cache writer, at most this many bytes; beyond, a result stays in
+ * the memory cache only (counted as persist_skipped): answers never wait for SQLite. */
 #define WRITE_QUEUE_BYTES ((size_t)32 << 20)
 /* The cache writer checkpoints the WAL (outside the write mutex) past this many pages. */
 #define WRITER_CHECKPOINT_PAGES 1000
-/* At most this many results per write transaction. */
-#define WRITE_BATCH 256
+/* At most this many results per write transaction: short, since the writer holds the write
+ * lock that job submissions also take, and it rests between transactions to keep within
+ * --cache-write-share of one core (so that under a load of distinct requests persisting
+ * never takes the CPU the analyses need: the queue fills and results stay in memory). */
+#define WRITE_BATCH 16
 /* GET /metrics waits at most this long for the writes already answered to land. */
 #define METRICS_WAIT_US 500000
 
@@ -88,6 +92,8 @@ struct srv_server {
      * memory on the HTTP thread without being parsed. The canonical key stays the truth. */
     srv_memcache *mem;
     srv_memcache *alias;
+    /* The keys stored in SQLite as far as this process knows (srv_keyset.h). */
+    srv_keyset *keys;
     worker_state *workers;   /* nworkers for pool, then njob_workers for job_pool */
     int nworkers, njob_workers;   /* workers[] also holds the cache writer's state, last */
     pthread_mutex_t running_lock;   /* guards workers[i].job_id */
@@ -115,7 +121,7 @@ struct srv_server {
     pthread_t writer;
     int writer_started;
     pthread_mutex_t wq_lock;        /* guards the fields below */
-    pthread_cond_t wq_work, wq_idle;
+    pthread_cond_t wq_work, wq_idle, wq_stopped;
     pending_put *wq_head, *wq_tail;
     size_t wq_bytes;
     int wq_busy, wq_stop;
@@ -395,6 +401,33 @@ static enum MHD_Result respond_json_static(request *rq, int status, const char *
 
 /* ---- connections ---- */
 
+static void key_evicted(const char *key, void *user)
+{
+    srv_server *s = user;
+    srv_keyset_remove(s->keys, key);
+}
+
+/* Notes keys just committed to SQLite in the key set. */
+static void keys_stored(srv_server *s, const char *key)
+{
+    if (srv_keyset_add(s->keys, key) != 0)
+        srv_keyset_disable(s->keys);   /* the set no longer knows: every key is looked up */
+}
+
+/* srv_store_open, with evictions reported to the key set. */
+static int open_store(srv_server *s, srv_store **st, char *err, size_t errsz)
+{
+    int rc = srv_store_open(s->cfg->db, st, err, errsz);
+    if (rc == 0)
+        srv_store_on_evict(*st, key_evicted, s);
+    return rc;
+}
+
+static int load_key(const char *key, void *user)
+{
+    return srv_keyset_add(user, key);
+}
+
 /* The worker's own connection, opened again when the database was unavailable and the retry
  * time has come. Called only on the worker that owns ws. */
 static srv_store *worker_store(srv_server *s, worker_state *ws)
@@ -406,7 +439,7 @@ static srv_store *worker_store(srv_server *s, worker_state *ws)
         return NULL;
     ws->next_open_us = now + DB_RETRY_US;
     char err[256];
-    if (srv_store_open(s->cfg->db, &ws->store, err, sizeof err) != 0)
+    if (open_store(s, &ws->store, err, sizeof err) != 0)
         ws->store = NULL;
     return ws->store;
 }
@@ -426,7 +459,7 @@ static srv_store *front_acquire(srv_server *s)
         return NULL;
     s->front_next_open_us = now + DB_RETRY_US;
     char err[256];
-    if (srv_store_open(s->cfg->db, &s->front, err, sizeof err) != 0) {
+    if (open_store(s, &s->front, err, sizeof err) != 0) {
         s->front = NULL;
         pthread_mutex_lock(&s->reason_lock);
         snprintf(s->reason, sizeof s->reason, "%.200s", err);
@@ -591,8 +624,11 @@ static void flush_touches(srv_server *s)
 static int queue_put(srv_server *s, const char *key, const char *ctype, const char *body,
                      size_t len)
 {
-    if (len > WRITE_QUEUE_BYTES)
-        return -1;
+    pthread_mutex_lock(&s->wq_lock);
+    int room = !s->wq_stop && s->wq_bytes + len <= WRITE_QUEUE_BYTES;
+    pthread_mutex_unlock(&s->wq_lock);
+    if (!room)
+        return -1;   /* checked again below: only to spare the copy */
     pending_put *p = malloc(sizeof *p + len);
     if (p == NULL)
         return -1;
@@ -641,6 +677,9 @@ static void write_pending(srv_server *s, pending_put *list)
             srv_metrics_cache(s->metrics, SRV_CACHE_STORE_ERROR, (int64_t)n);
         } else {
             db_note(s, 1, NULL, NULL);
+            srv_metrics_cache(s->metrics, SRV_CACHE_PERSISTED, (int64_t)n);
+            for (size_t i = 0; i < n; i++)
+                keys_stored(s, items[i].key);
             if (evicted > 0)
                 srv_metrics_cache(s->metrics, SRV_CACHE_EVICTION, evicted);
             srv_store_checkpoint(st, WRITER_CHECKPOINT_PAGES);
@@ -653,6 +692,31 @@ static void write_pending(srv_server *s, pending_put *list)
     }
 }
 
+static int64_t thread_cpu_us(void)
+{
+    struct timespec ts;
+    if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) != 0)
+        return 0;
+    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+/* After a batch that took used_us of CPU, rests so that the writer's share of one core stays
+ * at most cache_write_share percent; returns at once when stopping. Called under wq_lock. */
+static void writer_rest(srv_server *s, int64_t used_us)
+{
+    int share = s->cfg->cache_write_share;
+    if (share >= 100 || used_us <= 0)
+        return;
+    int64_t rest_us = used_us * (100 - share) / share;
+    struct timespec until;
+    clock_gettime(CLOCK_REALTIME, &until);
+    int64_t ns = until.tv_nsec + (rest_us % 1000000) * 1000;
+    until.tv_sec += (time_t)(rest_us / 1000000 + ns / 1000000000);
+    until.tv_nsec = (long)(ns % 1000000000);
+    while (!s->wq_stop && pthread_cond_timedwait(&s->wq_stopped, &s->wq_lock, &until) == 0) {
+    }
+}
+
 static void *writer_main(void *arg)
 {
     srv_server *s = arg;
@@ -662,15 +726,29 @@ static void *writer_main(void *arg)
             pthread_cond_wait(&s->wq_work, &s->wq_lock);
         if (s->wq_head == NULL)
             break;   /* stopping and drained */
-        pending_put *list = s->wq_head;
-        s->wq_head = s->wq_tail = NULL;
-        s->wq_bytes = 0;
+        /* One transaction's worth from the head; what it holds keeps its room in the queue
+         * until it is written, so that the bound covers every result not yet in SQLite. */
+        pending_put *list = s->wq_head, *last = list;
+        size_t n = 1, bytes = list->len;
+        while (n < WRITE_BATCH && last->next != NULL) {
+            last = last->next;
+            bytes += last->len;
+            n++;
+        }
+        s->wq_head = last->next;
+        if (s->wq_head == NULL)
+            s->wq_tail = NULL;
+        last->next = NULL;
         s->wq_busy = 1;
         pthread_mutex_unlock(&s->wq_lock);
+        int64_t cpu0 = thread_cpu_us();
         write_pending(s, list);
+        int64_t used = thread_cpu_us() - cpu0;
         pthread_mutex_lock(&s->wq_lock);
+        s->wq_bytes -= bytes;
         s->wq_busy = 0;
         pthread_cond_broadcast(&s->wq_idle);
+        writer_rest(s, used);
     }
     pthread_mutex_unlock(&s->wq_lock);
     return NULL;
@@ -738,7 +816,9 @@ static void run_analysis(srv_task *task, int worker)
             remember_exact(s, rq, key);
             goto compress;
         }
-        int hit = srv_cache_get(st, key, &body, &len, &ctype);
+        /* most misses are keys never stored: the key set spares them the read */
+        int hit = srv_keyset_maybe(s->keys, key) ? srv_cache_get(st, key, &body, &len, &ctype)
+                                                 : 0;
         if (hit == 1) {
             /* (a read proves nothing about writes: the health clocks stay as they are) */
             /* the content type stored with the bytes, so a hit answers as the miss did */
@@ -784,11 +864,13 @@ static void run_analysis(srv_task *task, int worker)
         goto free_call;
     }
     /* With the memory cache, the result is there at once and SQLite gets it from the cache
-     * writer, batched; while the database is degraded, workers write themselves so that a
-     * failing write still answers bypass. */
+     * writer, batched, when the writer keeps up (else it stays in memory only); while the
+     * database is degraded, workers write themselves so that a failing write still answers
+     * bypass. */
     if (st != NULL && s->writer_started && s->mem != NULL &&
-        (uint64_t)rq->rlen <= s->cfg->cache_max_bytes && !db_degraded(s, NULL, 0) &&
-        queue_put(s, key, ctype, rq->rbody, rq->rlen) == 0) {
+        (uint64_t)rq->rlen <= s->cfg->cache_max_bytes && !db_degraded(s, NULL, 0)) {
+        if (queue_put(s, key, ctype, rq->rbody, rq->rlen) != 0)
+            srv_metrics_cache(s->metrics, SRV_CACHE_PERSIST_SKIPPED, 1);
         remember_reply(s, rq, key, ctype, rq->rbody, rq->rlen);
         rq->xcache = "miss";
         srv_metrics_cache(s->metrics, SRV_CACHE_MISS, 1);
@@ -802,8 +884,11 @@ static void run_analysis(srv_task *task, int worker)
             srv_metrics_cache(s->metrics, SRV_CACHE_BYPASS, 1);
         } else {
             db_note(s, 1, NULL, NULL);
-            if (rc == 0)
+            if (rc == 0) {
+                keys_stored(s, key);
                 remember_reply(s, rq, key, ctype, rq->rbody, rq->rlen);
+                srv_metrics_cache(s->metrics, SRV_CACHE_PERSISTED, 1);
+            }
             rq->xcache = "miss";
             srv_metrics_cache(s->metrics, SRV_CACHE_MISS, 1);
             if (evicted > 0)
@@ -1106,11 +1191,13 @@ static void run_job(srv_task *task, int worker)
         status = SRV_JOB_SUCCEEDED;
         result = r.body;
         int ev = 0;
-        if (keyed
-            && srv_cache_put(ws->store, key, r.content_type, r.body, r.len,
-                             s->cfg->cache_max_bytes, &ev) == 0
-            && ev > 0)
-            srv_metrics_cache(s->metrics, SRV_CACHE_EVICTION, ev);
+        if (keyed && srv_cache_put(ws->store, key, r.content_type, r.body, r.len,
+                                   s->cfg->cache_max_bytes, &ev) == 0) {
+            keys_stored(s, key);
+            srv_metrics_cache(s->metrics, SRV_CACHE_PERSISTED, 1);
+            if (ev > 0)
+                srv_metrics_cache(s->metrics, SRV_CACHE_EVICTION, ev);
+        }
     } else {
         problem = r.body;
     }
@@ -1702,8 +1789,9 @@ static void requeue_one(const char *id, void *user)
 static void open_stores(srv_server *s)
 {
     char err[512];
-    int rc = srv_store_open(s->cfg->db, &s->front, err, sizeof err);
+    int rc = open_store(s, &s->front, err, sizeof err);
     if (rc != 0) {
+        srv_keyset_disable(s->keys);   /* nothing known of what it holds */
         atomic_store(&s->db_failed, 1);
         snprintf(s->reason, sizeof s->reason, "%.200s", err);
         srv_metrics_db_error(s->metrics);
@@ -1712,7 +1800,7 @@ static void open_stores(srv_server *s)
         return;
     }
     for (int i = 0; i < nstates(s); i++) {
-        rc = srv_store_open(s->cfg->db, &s->workers[i].store, err, sizeof err);
+        rc = open_store(s, &s->workers[i].store, err, sizeof err);
         if (rc != 0)
             break;
     }
@@ -1723,11 +1811,18 @@ static void open_stores(srv_server *s)
         }
         srv_store_close(s->front);
         s->front = NULL;
+        srv_keyset_disable(s->keys);
         atomic_store(&s->db_failed, 1);
         snprintf(s->reason, sizeof s->reason, "%.200s", err);
         srv_metrics_db_error(s->metrics);
         srv_log(SRV_LOG_ERROR, "database unavailable, serving uncached and without jobs: %s",
                 err);
+        return;
+    }
+    if (srv_cache_keys(s->front, load_key, s->keys) != 0) {
+        srv_keyset_disable(s->keys);
+        srv_log(SRV_LOG_WARN, "cannot list the cached keys (%s): every miss reads SQLite",
+                srv_store_errmsg(s->front));
     }
 }
 
@@ -1755,6 +1850,7 @@ int srv_server_start(const srv_config *cfg, srv_server **out, char *err, size_t 
     pthread_mutex_init(&s->wq_lock, NULL);
     pthread_cond_init(&s->wq_work, NULL);
     pthread_cond_init(&s->wq_idle, NULL);
+    pthread_cond_init(&s->wq_stopped, NULL);
     s->stopped = 1;   /* until everything runs, free only frees */
     s->metrics = srv_metrics_new(api_analysis_names());
     if (cfg->cache_mem_bytes > 0) {
@@ -1765,7 +1861,8 @@ int srv_server_start(const srv_config *cfg, srv_server **out, char *err, size_t 
             goto fail;
     }
     s->workers = calloc((size_t)(nstates(s)), sizeof *s->workers);
-    if (s->metrics == NULL || s->workers == NULL)
+    s->keys = srv_keyset_new();
+    if (s->metrics == NULL || s->workers == NULL || s->keys == NULL)
         goto fail;
 
     /* The database first: a newer schema is a configuration error, not a degraded mode. */
@@ -1865,6 +1962,7 @@ static void stop_writer(srv_server *s)
     pthread_mutex_lock(&s->wq_lock);
     s->wq_stop = 1;
     pthread_cond_broadcast(&s->wq_work);
+    pthread_cond_broadcast(&s->wq_stopped);
     pthread_mutex_unlock(&s->wq_lock);
     pthread_join(s->writer, NULL);
     s->writer_started = 0;
@@ -1915,9 +2013,11 @@ void srv_server_free(srv_server *s)
     srv_metrics_free(s->metrics);
     srv_memcache_free(s->mem);
     srv_memcache_free(s->alias);
+    srv_keyset_free(s->keys);
     pthread_cond_destroy(&s->hk_cond);
     pthread_cond_destroy(&s->wq_work);
     pthread_cond_destroy(&s->wq_idle);
+    pthread_cond_destroy(&s->wq_stopped);
     pthread_mutex_destroy(&s->wq_lock);
     pthread_mutex_destroy(&s->hk_lock);
     pthread_mutex_destroy(&s->reason_lock);

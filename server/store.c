@@ -15,6 +15,7 @@
 enum stmt_id {
     S_BEGIN, S_COMMIT, S_ROLLBACK, S_VERSION,
     S_CACHE_GET, S_CACHE_TOUCH, S_CACHE_PUT, S_CACHE_STATS, S_CACHE_EVICT_ONE, S_CACHE_MAXTICK,
+    S_CACHE_KEYS,
     S_JOB_INSERT, S_JOB_GET, S_JOB_START, S_JOB_PROGRESS, S_JOB_FINISH, S_JOB_STATUS,
     S_JOB_CANCEL, S_JOB_REQUEUE, S_JOB_QUEUED, S_JOB_EXPIRE, S_JOB_COUNTS,
     S_COUNT
@@ -33,7 +34,8 @@ static const char *const stmt_sql[S_COUNT] = {
                     "size = excluded.size, last_used = excluded.last_used",
     [S_CACHE_STATS] = "SELECT bytes, entries FROM cache_stats WHERE id = 1",
     [S_CACHE_EVICT_ONE] = "DELETE FROM cache WHERE rowid = (SELECT rowid FROM cache "
-                          "WHERE key <> ?1 ORDER BY last_used LIMIT 1)",
+                          "WHERE key <> ?1 ORDER BY last_used LIMIT 1) RETURNING key",
+    [S_CACHE_KEYS] = "SELECT key FROM cache",
     [S_CACHE_MAXTICK] = "SELECT COALESCE(MAX(last_used), 0) FROM cache",
     [S_JOB_INSERT] = "INSERT INTO jobs (id, analysis, request, status, progress, created_at) "
                      "VALUES (?1, ?2, ?3, 'queued', 0, ?4)",
@@ -60,6 +62,11 @@ struct srv_store {
     sqlite3 *db;
     sqlite3_stmt *stmt[S_COUNT];
     int wal_pages;   /* frames in the WAL after this connection's last commit */
+    /* Keys evicted by the open transaction, told to on_evict once it commits. */
+    void (*on_evict)(const char *key, void *user);
+    void *evict_user;
+    char (*evicted)[65];
+    size_t nevicted, evicted_cap;
 };
 
 /* SQLite checkpoints by itself (inside a commit, so under write_mutex) only past this many WAL
@@ -285,6 +292,7 @@ void srv_store_close(srv_store *st)
     for (int i = 0; i < S_COUNT; i++)
         sqlite3_finalize(st->stmt[i]);
     sqlite3_close(st->db);
+    free(st->evicted);
     free(st);
 }
 
@@ -408,6 +416,55 @@ int srv_cache_stats(srv_store *st, int64_t *bytes, int64_t *entries)
     return rc;
 }
 
+/* Remembers an evicted key for on_evict (nothing to remember without a hook). */
+static int note_evicted(srv_store *st, const char *key)
+{
+    if (st->on_evict == NULL || key == NULL)
+        return 0;
+    if (st->nevicted == st->evicted_cap) {
+        size_t cap = st->evicted_cap ? st->evicted_cap * 2 : 16;
+        char(*e)[65] = realloc(st->evicted, cap * sizeof *e);
+        if (e == NULL)
+            return -ENOMEM;
+        st->evicted = e;
+        st->evicted_cap = cap;
+    }
+    snprintf(st->evicted[st->nevicted++], 65, "%s", key);
+    return 0;
+}
+
+/* After a commit: tells the hook which keys went. */
+static void tell_evicted(srv_store *st)
+{
+    for (size_t i = 0; i < st->nevicted; i++)
+        st->on_evict(st->evicted[i], st->evict_user);
+    st->nevicted = 0;
+}
+
+void srv_store_on_evict(srv_store *st, void (*fn)(const char *key, void *user), void *user)
+{
+    st->on_evict = fn;
+    st->evict_user = user;
+}
+
+int srv_cache_keys(srv_store *st, int (*fn)(const char *key, void *user), void *user)
+{
+    sqlite3_stmt *s = st->stmt[S_CACHE_KEYS];
+    int rc = 0, step;
+    while ((step = sqlite3_step(s)) == SQLITE_ROW) {
+        const char *key = (const char *)sqlite3_column_text(s, 0);
+        if (key != NULL) {
+            rc = fn(key, user);
+            if (rc != 0)
+                break;
+        }
+    }
+    if (rc == 0 && step != SQLITE_DONE)
+        rc = SRV_STORE_EIO;
+    done(s);
+    return rc;
+}
+
 /* Inserts or replaces one entry and evicts least recently used others until the total is at
  * most max_bytes, inside the caller's transaction. 0 or SRV_STORE_EIO; evictions added to
  * *count. */
@@ -432,10 +489,18 @@ static int put_one(srv_store *st, const char *key, const char *content_type, con
             break;
         sqlite3_stmt *e = st->stmt[S_CACHE_EVICT_ONE];
         sqlite3_bind_text(e, 1, key, -1, SQLITE_STATIC);
-        if (exec_stmt(e) != 0)
-            return SRV_STORE_EIO;
-        if (sqlite3_changes(st->db) == 0)
+        int step = sqlite3_step(e);
+        if (step == SQLITE_ROW) {
+            int rc = note_evicted(st, (const char *)sqlite3_column_text(e, 0));
+            done(e);
+            if (rc != 0)
+                return rc;
+        } else {
+            done(e);
+            if (step != SQLITE_DONE)
+                return SRV_STORE_EIO;
             break;   /* only the new entry is left, and it fits (checked by the caller) */
+        }
         (*count)++;
     }
     return 0;
@@ -466,6 +531,7 @@ int srv_cache_put_many(srv_store *st, const srv_cache_item *items, size_t n,
         *evicted = 0;
     if (begin(st) != 0)
         return SRV_STORE_EIO;
+    st->nevicted = 0;
     for (size_t i = 0; i < n; i++) {
         const srv_cache_item *it = &items[i];
         if (fits(it->len, max_bytes) &&
@@ -474,10 +540,12 @@ int srv_cache_put_many(srv_store *st, const srv_cache_item *items, size_t n,
     }
     if (commit(st) != 0)
         goto rollback;
+    tell_evicted(st);
     if (evicted != NULL)
         *evicted = count;
     return 0;
 rollback:
+    st->nevicted = 0;
     rollback(st);
     return SRV_STORE_EIO;
 }

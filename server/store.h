@@ -71,6 +71,12 @@ typedef struct srv_cache_item {
  * NULL); SRV_STORE_EIO on failure (nothing changed). */
 int srv_cache_put_many(srv_store *st, const srv_cache_item *items, size_t n,
                        uint64_t max_bytes, int *evicted);
+/* Calls fn(key, user) after every committed transaction of this connection for each entry
+ * it evicted (fn NULL: none). fn runs on the committing thread, outside any transaction. */
+void srv_store_on_evict(srv_store *st, void (*fn)(const char *key, void *user), void *user);
+/* Calls fn(key, user) for every cached key (in no particular order) until fn returns
+ * nonzero, which is returned; 0 after the last, SRV_STORE_EIO on failure. */
+int srv_cache_keys(srv_store *st, int (*fn)(const char *key, void *user), void *user);
 /* Total body bytes and entries. 0 or SRV_STORE_EIO. */
 int srv_cache_stats(srv_store *st, int64_t *bytes, int64_t *entries);
 

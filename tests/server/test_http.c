@@ -519,6 +519,47 @@ START_TEST(test_memory_cache)
 }
 END_TEST
 
+START_TEST(test_cache_persists_across_restart)
+{
+    /* Expected (issue: the cache lives in SQLite; docs/ltid.md "Cache"): at a light load every
+     * miss reaches SQLite, so /metrics (which waits for the writes already answered) counts
+     * ltid_cache_persisted_total 2 and ltid_cache_persist_skipped_total 0 after two distinct
+     * misses. After a restart on the same file (the memory cache is empty then), the first
+     * request is a hit read from SQLite (its key was loaded into the key set at start) with
+     * the bytes of the original miss, and a request never seen is a miss: hits 1, misses 1. */
+    static const char other[] = "{\"system\": {\"tf\": {\"num\": [3], \"den\": [1, 2]}}, "
+                                "\"w\": [0.5, 5]}";
+    static const char fresh[] = "{\"system\": {\"tf\": {\"num\": [7], \"den\": [1, 2]}}, "
+                                "\"w\": [0.5, 5]}";
+    server s;
+    start(&s, NULL);
+    http_resp a, r;
+    post_bode_cache(s.proc.port, NULL, quick_bode, "miss", &a);
+    post_bode_cache(s.proc.port, NULL, other, "miss", &r);
+    http_resp_free(&r);
+    ck_assert_int_eq(http_get(s.proc.port, "/metrics", NULL, &r), 0);
+    ck_assert(metric(r.body, "ltid_cache_persisted_total") == 2);
+    ck_assert(metric(r.body, "ltid_cache_persist_skipped_total") == 0);
+    http_resp_free(&r);
+    ck_assert_int_eq(stop(&s, SIGTERM), 0);
+
+    start(&s, NULL);
+    post_bode_cache(s.proc.port, NULL, quick_bode, "hit", &r);
+    ck_assert_uint_eq(r.len, a.len);
+    ck_assert_int_eq(memcmp(r.body, a.body, a.len), 0);
+    http_resp_free(&r);
+    post_bode_cache(s.proc.port, NULL, fresh, "miss", &r);
+    http_resp_free(&r);
+    ck_assert_int_eq(http_get(s.proc.port, "/metrics", NULL, &r), 0);
+    ck_assert(metric(r.body, "ltid_cache_hits_total") == 1);
+    ck_assert(metric(r.body, "ltid_cache_misses_total") == 1);
+    ck_assert(metric(r.body, "ltid_cache_entries") == 3);
+    http_resp_free(&r);
+    http_resp_free(&a);
+    ck_assert_int_eq(stop(&s, SIGTERM), 0);
+}
+END_TEST
+
 START_TEST(test_job_lifecycle)
 {
     /* Expected (API.md "Jobs"): 202 with Location /v1/jobs/{id}, id 32 hex digits, status
@@ -1044,6 +1085,7 @@ static Suite *http_suite(void)
     tcase_add_test(basic, test_cors);
     tcase_add_test(basic, test_cache_behaviour);
     tcase_add_test(basic, test_memory_cache);
+    tcase_add_test(basic, test_cache_persists_across_restart);
     tcase_add_test(basic, test_concurrent_clients);
     tcase_add_test(basic, test_degraded_database);
     tcase_add_test(basic, test_corrupt_database);

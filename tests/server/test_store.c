@@ -208,6 +208,69 @@ START_TEST(test_cache_lru_eviction)
 }
 END_TEST
 
+/* Records the keys an eviction hook is told about. */
+typedef struct seen_keys {
+    char keys[8][65];
+    int n;
+} seen_keys;
+
+static void record_key(const char *key, void *user)
+{
+    seen_keys *sk = user;
+    ck_assert_int_lt(sk->n, 8);
+    snprintf(sk->keys[sk->n++], 65, "%s", key);
+}
+
+static int cmp_key(const void *a, const void *b)
+{
+    return strcmp(a, b);
+}
+
+static int collect_key(const char *key, void *user)
+{
+    record_key(key, user);
+    return 0;
+}
+
+START_TEST(test_cache_evict_hook_and_keys)
+{
+    /* Expected, bound 300 bytes, entries of 100 (the LRU order of test_cache_lru_eviction):
+     * A, B, C fill it and evict nothing, so the hook hears nothing; D evicts A, the least
+     * recently used, and the hook is told "A" once, after the commit; a put_many of E and F
+     * evicts B then C in that order. srv_cache_keys then lists exactly D, E, F (sorted here,
+     * since the order is unspecified). */
+    srv_store *st = open_ok();
+    seen_keys ev = {.n = 0};
+    srv_store_on_evict(st, record_key, &ev);
+    put100(st, "A", 300, NULL);
+    put100(st, "B", 300, NULL);
+    put100(st, "C", 300, NULL);
+    ck_assert_int_eq(ev.n, 0);
+    put100(st, "D", 300, NULL);
+    ck_assert_int_eq(ev.n, 1);
+    ck_assert_str_eq(ev.keys[0], "A");
+    char body[100];
+    memset(body, 'e', sizeof body);
+    srv_cache_item items[2] = {
+        {.key = "E", .content_type = "application/json", .body = body, .len = sizeof body},
+        {.key = "F", .content_type = "application/json", .body = body, .len = sizeof body}};
+    int evicted = 0;
+    ck_assert_int_eq(srv_cache_put_many(st, items, 2, 300, &evicted), 0);
+    ck_assert_int_eq(evicted, 2);
+    ck_assert_int_eq(ev.n, 3);
+    ck_assert_str_eq(ev.keys[1], "B");
+    ck_assert_str_eq(ev.keys[2], "C");
+    seen_keys all = {.n = 0};
+    ck_assert_int_eq(srv_cache_keys(st, collect_key, &all), 0);
+    ck_assert_int_eq(all.n, 3);
+    qsort(all.keys, (size_t)all.n, sizeof all.keys[0], cmp_key);
+    ck_assert_str_eq(all.keys[0], "D");
+    ck_assert_str_eq(all.keys[1], "E");
+    ck_assert_str_eq(all.keys[2], "F");
+    srv_store_close(st);
+}
+END_TEST
+
 START_TEST(test_cache_lru_across_connections)
 {
     /* Expected: two connections to one file (as two workers): a hit through the second makes
@@ -455,6 +518,7 @@ static Suite *store_suite(void)
     tcase_add_test(tc, test_corrupt_file_refused);
     tcase_add_test(tc, test_cache_same_bytes);
     tcase_add_test(tc, test_cache_lru_eviction);
+    tcase_add_test(tc, test_cache_evict_hook_and_keys);
     tcase_add_test(tc, test_cache_lru_across_connections);
     tcase_add_test(tc, test_cache_put_many_and_touches);
     tcase_add_test(tc, test_job_lifecycle);
