@@ -1,12 +1,16 @@
-"""The reference service for bench/run: POST /v1/bode in FastAPI + scipy.
+"""The tuned FastAPI + scipy service for bench/run: POST /v1/bode written to be fast.
+
+bench/fastapi_plain.py is the service as usually written (pydantic, scipy.signal.freqresp,
+FastAPI's default JSON response, no cache), the one the HTTP goal is judged against; this one
+shows how far tuning takes FastAPI, and bench/run prints ltid's ratio to it beside, labelled.
 
 It answers the same small requests as ltid's /v1/bode (a "tf" or "ss" system, "w" as an array
-or {"start", "stop", "points", "spacing"}) with the same result shape (w; per channel
-magnitude, magnitude_db, phase_deg unwrapped). It is written to be fast, to make the comparison
-fair to it: the raw body is parsed with json (no pydantic model), the response is serialized
-once to bytes, and results are kept in an in-process LRU cache keyed by a SHA-256 of the
-request with sorted keys (each uvicorn worker has its own), so that repeated requests are cache
-hits as they are in ltid. Errors are plain 422 problem objects.
+or {"start", "stop", "points", "spacing", "units"}) with the same result shape (w, and f for a
+grid in Hz; per channel magnitude, magnitude_db, phase_deg unwrapped). It is written to be fast,
+to make the comparison fair to it: the raw body is parsed with json (no pydantic model), the
+response is serialized once to bytes, and results are kept in an in-process LRU cache keyed by a
+SHA-256 of the request with sorted keys (each uvicorn worker has its own), so that repeated
+requests are cache hits as they are in ltid. Errors are plain 422 problem objects.
 
 Run: uvicorn --app-dir bench fastapi_ref:app --host 127.0.0.1 --port N --workers W
 """
@@ -55,8 +59,12 @@ def _channels(system, w):
 
 
 def bode(req):
-    w = _grid(req.get("w", {"start": 0.1, "stop": 10.0, "points": 200}))
-    out = {"w": w.tolist(), "channels": []}
+    spec = req.get("w", {"start": 0.1, "stop": 10.0, "points": 200})
+    w = _grid(spec)
+    out = {"w": w.tolist()}
+    if isinstance(spec, dict) and spec.get("units") == "Hz":
+        out["f"] = (w / (2 * np.pi)).tolist()
+    out["channels"] = []
     for inp, outp, h in _channels(req["system"], w):
         mag = np.abs(h)
         with np.errstate(divide="ignore"):
