@@ -65,12 +65,16 @@ void core_freqresp_plan_free(core_freqresp_plan *plan)
  * directly with a workspace in the plan, without the workspace queries of LAPACKE. */
 #define HESSENBERG_UNBLOCKED_MAX 32
 
-/* Euclidean norm of x[0], x[inc], ... (n terms), accumulated as the x86-64 BLAS dnrm2 kernel
- * of OpenBLAS does: squares and sums in extended precision, four partial sums over blocks of
- * eight (terms 8q + r go to sum r mod 4), the remainder into the first, the square root taken
- * before rounding to double. balance_scale uses it so that its decisions agree with dgebal's;
- * where long double is double or another BLAS is linked, the norms may differ in the last bit,
- * which can only move a decision that is a tie within rounding (see balance_scale). */
+/* Euclidean norm of x[0], x[inc], ... (n terms) for balance_scale, computed as the x86-64
+ * BLAS dnrm2 kernel of OpenBLAS does so that the balancing decisions agree with dgebal's:
+ * squares and sums in x87 extended precision (no overflow or underflow for any double), four
+ * partial sums over blocks of eight (terms 8q + r go to sum r mod 4), the remainder into the
+ * first, the square root taken before rounding to double. Where long double is not the x87
+ * format (and the BLAS kernels differ anyway) the norm is summed in double, scaled by the
+ * largest entry when squares could overflow or underflow: it may then differ from the BLAS in
+ * the last bit, which can only move a decision that is a tie within rounding (see
+ * balance_scale). */
+#if LDBL_MANT_DIG == 64
 static double norm2_like_blas(const double *x, size_t inc, int n)
 {
     long double acc[4] = {0.0L, 0.0L, 0.0L, 0.0L};
@@ -88,6 +92,26 @@ static double norm2_like_blas(const double *x, size_t inc, int n)
     }
     return (double)sqrtl(acc[3] + ((acc[2] + acc[0]) + acc[1]));
 }
+#else
+static double norm2_like_blas(const double *x, size_t inc, int n)
+{
+    double big = 0.0, sum = 0.0;
+    for (int j = 0; j < n; j++)
+        big = fmax(big, fabs(x[(size_t)j * inc]));
+    if (n == 1 || big == 0.0)
+        return big;
+    if (big > 0x1p-450 && big < 0x1p450) {
+        for (int j = 0; j < n; j++)
+            sum += x[(size_t)j * inc] * x[(size_t)j * inc];
+        return sqrt(sum);
+    }
+    for (int j = 0; j < n; j++) {
+        double v = x[(size_t)j * inc] / big;
+        sum += v * v;
+    }
+    return big * sqrt(sum);
+}
+#endif
 
 /* Index-free max |x[k * inc]| over n terms (the value of BLAS idamax's entry). */
 static double max_abs(const double *x, size_t inc, int n)
