@@ -1,10 +1,12 @@
 /* bode_small_bench: the daemon's work for one small bode request without the HTTP, timed.
  *
- * Usage: bode_small_bench [REQUESTS [POINTS]]   (defaults 100000 and 200)
+ * Usage: bode_small_bench [REQUESTS [POINTS [GRIDS]]]   (defaults 100000, 200, same)
  *
  * Each request is {"system":{"tf":{"num":[4],"den":[1,c,4]}},"w":{"start":0.1,"stop":10,
  * "points":POINTS,"spacing":"log"}} with a damping coefficient c that differs in every
- * request (0.7 + k * 2^-20, so that no two requests are the same, as cache misses are), and
+ * request (0.7 + k * 2^-20, so that no two requests are the same, as cache misses are); with
+ * GRIDS "distinct" the stop frequency differs too (10 + k * 2^-20: no two grids the same, so
+ * the per-thread memos of the last grid and axis never help), and
  * goes through what a worker of ltid does for a miss: api_prepare, api_call_key (the
  * canonical request and its SHA-256) and api_run to JSON. The bodies are written before the
  * clocks start. Prints one JSON line: requests, points, wall seconds in all, microseconds of
@@ -21,6 +23,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <time.h>
 
 #include "api/api.h"
@@ -44,14 +47,16 @@ int main(int argc, char **argv)
 {
     long nreq = argc > 1 ? strtol(argv[1], NULL, 10) : 100000;
     long points = argc > 2 ? strtol(argv[2], NULL, 10) : 200;
+    int distinct_grids = argc > 3 && strcmp(argv[3], "distinct") == 0;
     char *bodies;
     size_t *lens;
     double t_prep = 0.0, t_key = 0.0, t_run = 0.0, t0, t1, t2, t3, start, start_cpu;
     size_t last_len = 0;
     int rc = 1;
 
-    if (nreq < 1 || nreq > 100000000 || points < 1 || points > 1000000) {
-        fprintf(stderr, "usage: %s [REQUESTS [POINTS]]\n", argv[0]);
+    if (nreq < 1 || nreq > 100000000 || points < 1 || points > 1000000 ||
+        (argc > 3 && !distinct_grids && strcmp(argv[3], "same") != 0)) {
+        fprintf(stderr, "usage: %s [REQUESTS [POINTS [same|distinct]]]\n", argv[0]);
         return 2;
     }
     bodies = malloc((size_t)nreq * BODY_MAX);
@@ -61,9 +66,10 @@ int main(int argc, char **argv)
     for (long k = 0; k < nreq; k++) {
         int len = snprintf(bodies + (size_t)k * BODY_MAX, BODY_MAX,
                            "{\"system\":{\"tf\":{\"num\":[4],\"den\":[1,%.17g,4]}},"
-                           "\"w\":{\"start\":0.1,\"stop\":10,\"points\":%ld,"
+                           "\"w\":{\"start\":0.1,\"stop\":%.17g,\"points\":%ld,"
                            "\"spacing\":\"log\"}}",
-                           0.7 + (double)(k % 1000000) * 0x1p-20, points);
+                           0.7 + (double)(k % 1000000) * 0x1p-20,
+                           distinct_grids ? 10.0 + (double)k * 0x1p-20 : 10.0, points);
         if (len < 0 || len >= BODY_MAX)
             goto out;
         lens[k] = (size_t)len;
