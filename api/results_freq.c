@@ -3,6 +3,7 @@
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "api/internal.h"
 #include "core/freqresp.h"
@@ -10,26 +11,83 @@
 
 #define LABEL_MAX 200
 
+/* H(jw) of every channel of call->sys on call->w into h (nch * nw entries). */
+static int response_into(const api_call *call, const core_ctl *ctl, double complex *h)
+{
+    size_t nonfinite = 0;
+    int err = core_freqresp(&call->sys, call->w, call->nw, h, &nonfinite, ctl);
+    if (err != CORE_OK && err != CORE_ESINGULAR)
+        return err;
+    return CORE_OK;
+}
+
 /* H(jw) of every channel of call->sys on call->w, owned by r. */
 static int response(const api_call *call, const core_ctl *ctl, result *r, double complex **H)
 {
     size_t nch = (size_t)call->sys.p * (size_t)call->sys.m;
-    size_t nonfinite = 0;
     double complex *h = res_own(r, malloc(nch * call->nw * sizeof *h));
 
     *H = NULL;
     if (h == NULL)
         return CORE_ENOMEM;
-    int err = core_freqresp(&call->sys, call->w, call->nw, h, &nonfinite, ctl);
-    if (err != CORE_OK && err != CORE_ESINGULAR)
+    int err = response_into(call, ctl, h);
+    if (err != CORE_OK)
         return err;
     *H = h;
     return CORE_OK;
 }
 
+/* The JSON text of the last frequency axis of up to this many points written by this thread.
+ * The axis of a request that shares its grid with the previous one (a course's requests
+ * differ in the system, rarely in the grid) is copied instead of formatted again: the same
+ * bytes, since they are what api_buf_doubles wrote for the same doubles. Thread-local, fixed
+ * arrays (nothing to free when a worker ends). */
+#define AXIS_MEMO_POINTS 512
+#define AXIS_MEMO_BYTES (AXIS_MEMO_POINTS * 24)
+
+typedef struct axis_memo {
+    size_t n;     /* 0: empty */
+    size_t len;   /* bytes of text */
+    double w[AXIS_MEMO_POINTS];
+    char text[AXIS_MEMO_BYTES];
+} axis_memo;
+
+static _Thread_local axis_memo last_axis;
+
+/* "w": [...] of call->w (JSON), through last_axis, and its CSV column. */
+static void write_w(const api_call *call, result *r)
+{
+    axis_memo *memo = &last_axis;
+    size_t n = call->nw;
+
+    if (!r->want_json || n == 0 || n > AXIS_MEMO_POINTS) {
+        res_array(r, "w", call->w, n, "w");
+        return;
+    }
+    if (memo->n != n || memcmp(memo->w, call->w, n * sizeof *call->w) != 0) {
+        api_buf text;
+        api_buf_init(&text, AXIS_MEMO_BYTES - 1);
+        if (api_buf_doubles(&text, call->w, n, 1) != 0) {
+            /* longer than the memo (or out of memory): written directly */
+            api_buf_free(&text);
+            memo->n = 0;
+            res_array(r, "w", call->w, n, "w");
+            return;
+        }
+        memcpy(memo->text, text.data, text.len);
+        memo->len = text.len;
+        memcpy(memo->w, call->w, n * sizeof *call->w);
+        memo->n = n;
+        api_buf_free(&text);
+    }
+    res_key(r, "w");
+    res_raw(r, memo->text, memo->len);
+    res_column(r, "w", call->w, n);
+}
+
 static void write_axis(const api_call *call, result *r)
 {
-    res_array(r, "w", call->w, call->nw, "w");
+    write_w(call, r);
     if (call->w_hz) {
         double *f = res_doubles(r, call->nw);
         if (f == NULL)
@@ -40,6 +98,24 @@ static void write_axis(const api_call *call, result *r)
     }
 }
 
+/* 1 if x[0..n-1] has a value that is not finite, else 0. */
+static int has_nonfinite(const double *x, size_t n)
+{
+    for (size_t k = 0; k < n; k++)
+        if (!isfinite(x[k]))
+            return 1;
+    return 0;
+}
+
+/* 1 if x[0..n-1] has a -INFINITY (the dB of a zero magnitude), else 0. */
+static int has_minus_infinity(const double *x, size_t n)
+{
+    for (size_t k = 0; k < n; k++)
+        if (isinf(x[k]) && x[k] < 0)
+            return 1;
+    return 0;
+}
+
 int api_run_bode(const api_call *call, const core_ctl *ctl, result *r)
 {
     const core_ss *sys = &call->sys;
@@ -48,14 +124,19 @@ int api_run_bode(const api_call *call, const core_ctl *ctl, result *r)
     double *mag, *db, *ph;
     int err;
 
-    err = response(call, ctl, r, &H);
+    /* H, then magnitude, dB and phase of every channel: one block (not zeroed: core_freqresp
+     * and core_bode write every entry) */
+    if (nch * N > ((size_t)-1 / sizeof(double) - 1) / 5)
+        return CORE_ENOMEM;
+    H = res_own(r, malloc((5 * nch * N + 1) * sizeof(double)));
+    if (H == NULL)
+        return CORE_ENOMEM;
+    mag = (double *)(void *)(H + nch * N);
+    db = mag + nch * N;
+    ph = db + nch * N;
+    err = response_into(call, ctl, H);
     if (err != CORE_OK)
         return err;
-    mag = res_doubles(r, nch * N);
-    db = res_doubles(r, nch * N);
-    ph = res_doubles(r, nch * N);
-    if (mag == NULL || db == NULL || ph == NULL)
-        return CORE_ENOMEM;
     err = core_bode(sys, call->w, N, H, mag, db, ph);
     if (err != CORE_OK)
         return err;
@@ -66,26 +147,33 @@ int api_run_bode(const api_call *call, const core_ctl *ctl, result *r)
         for (int j = 0; j < sys->m; j++) {
             size_t off = ((size_t)i * (size_t)sys->m + (size_t)j) * N;
             char label[LABEL_MAX], col[LABEL_MAX + 32];
-            api_channel_label(sys, i, j, label, sizeof label);
+            /* The channel's label names CSV columns and warnings only: a JSON reply without
+             * warnings (nearly all of them) never formats it. */
+            int csv = r->want_csv;
+            int bad_mag = has_nonfinite(mag + off, N), bad_db = has_minus_infinity(db + off, N);
+            if (csv || bad_mag || bad_db)
+                api_channel_label(sys, i, j, label, sizeof label);
             res_open_obj(r);
             res_channel_names(r, sys, i, j);
-            snprintf(col, sizeof col, "%s magnitude", label);
-            res_array(r, "magnitude", mag + off, N, col);
-            snprintf(col, sizeof col, "%s magnitude_db", label);
-            res_array(r, "magnitude_db", db + off, N, col);
-            snprintf(col, sizeof col, "%s phase_deg", label);
-            res_array(r, "phase_deg", ph + off, N, col);
+            if (csv)
+                snprintf(col, sizeof col, "%s magnitude", label);
+            res_array(r, "magnitude", mag + off, N, csv ? col : NULL);
+            if (csv)
+                snprintf(col, sizeof col, "%s magnitude_db", label);
+            res_array(r, "magnitude_db", db + off, N, csv ? col : NULL);
+            if (csv)
+                snprintf(col, sizeof col, "%s phase_deg", label);
+            res_array(r, "phase_deg", ph + off, N, csv ? col : NULL);
             res_close_obj(r);
-            snprintf(col, sizeof col, "magnitude of %s", label);
-            res_check_finite(r, col, mag + off, N, "w", call->w,
-                             "a pole on the imaginary axis (or overflow)");
-            snprintf(col, sizeof col, "magnitude_db of %s", label);
-            for (size_t k = 0; k < N; k++) {
-                if (isinf(db[off + k]) && db[off + k] < 0) {
-                    res_check_finite(r, col, db + off, N, "w", call->w,
-                                     "zero on the imaginary axis (or a zero gain)");
-                    break;
-                }
+            if (bad_mag) {
+                snprintf(col, sizeof col, "magnitude of %s", label);
+                res_check_finite(r, col, mag + off, N, "w", call->w,
+                                 "a pole on the imaginary axis (or overflow)");
+            }
+            if (bad_db) {
+                snprintf(col, sizeof col, "magnitude_db of %s", label);
+                res_check_finite(r, col, db + off, N, "w", call->w,
+                                 "zero on the imaginary axis (or a zero gain)");
             }
         }
     }
