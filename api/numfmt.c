@@ -267,8 +267,8 @@ static uint64_t digit_block(uint32_t x)
 static int decimal_length(uint64_t s)
 {
     assert(s >= 1 && s < POW10_U64[17]);
-    /* t = floor(bits 1233 / 4096), 1233 / 4096 just above log10 2, is floor(log10 s) or
-     * that plus one for bits <= 64 */
+    /* s has bits bits, so floor(log10 s) is t - 1 or t for t = floor(bits log10 2), which
+     * bits 1233 >> 12 is for bits <= 64 (1233 / 4096 is just below log10 2) */
     int bits = 64 - __builtin_clzll(s);
     int t = (bits * 1233) >> 12;
     return t + (s >= POW10_U64[t]);
