@@ -56,6 +56,10 @@
  * --cache-write-share of one core (so that under a load of distinct requests persisting
  * never takes the CPU the analyses need: the queue fills and results stay in memory). */
 #define WRITE_BATCH 16
+/* libmicrohttpd's memory per connection (its default): the request line and headers (up to
+ * about half of it) and the reply headers. Bodies never go there (read incrementally). MHD
+ * clears the used part between requests, so more costs every request a larger memset. */
+#define CONN_MEMORY (32 * 1024)
 /* GET /metrics waits at most this long for the writes already answered to land. */
 #define METRICS_WAIT_US 500000
 
@@ -1910,7 +1914,7 @@ int srv_server_start(const srv_config *cfg, srv_server **out, char *err, size_t 
         MHD_OPTION_CONNECTION_TIMEOUT, (unsigned)cfg->conn_timeout_s,
         MHD_OPTION_CONNECTION_LIMIT, (unsigned)cfg->max_connections,
         MHD_OPTION_PER_IP_CONNECTION_LIMIT, (unsigned)cfg->max_connections_per_ip,
-        MHD_OPTION_CONNECTION_MEMORY_LIMIT, (size_t)(64 * 1024),
+        MHD_OPTION_CONNECTION_MEMORY_LIMIT, (size_t)CONN_MEMORY,
         MHD_OPTION_NOTIFY_COMPLETED, on_completed, s,
         MHD_OPTION_EXTERNAL_LOGGER, mhd_log, s,
         MHD_OPTION_END);

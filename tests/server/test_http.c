@@ -560,6 +560,34 @@ START_TEST(test_cache_persists_across_restart)
 }
 END_TEST
 
+START_TEST(test_header_sizes)
+{
+    /* Expected (docs/guarantees.md, "request line + headers"): the per-connection memory of
+     * libmicrohttpd is 32 KiB, of which the headers may take about half: a 12 KB header (a
+     * large cookie) is served as usual (200), a 40 KB one answers 431 and the daemon keeps
+     * serving (the next request 200). */
+    server s;
+    start(&s, NULL);
+    size_t n = 40000;
+    char *extra = malloc(n + 16);
+    http_resp r;
+    for (int pass = 0; pass < 2; pass++) {
+        size_t pad = pass == 0 ? 12000 : n;
+        memcpy(extra, "X-Pad: ", 7);
+        memset(extra + 7, 'a', pad);
+        memcpy(extra + 7 + pad, "\r\n", 3);
+        ck_assert_msg(http_post_json(s.proc.port, "/v1/bode", extra, quick_bode, &r) == 0,
+                      "no answer with a header of %zu bytes", pad);
+        ck_assert_int_eq(r.status, pass == 0 ? 200 : 431);
+        http_resp_free(&r);
+    }
+    free(extra);
+    post_bode_cache(s.proc.port, NULL, quick_bode, "hit", &r);
+    http_resp_free(&r);
+    ck_assert_int_eq(stop(&s, SIGTERM), 0);
+}
+END_TEST
+
 START_TEST(test_job_lifecycle)
 {
     /* Expected (API.md "Jobs"): 202 with Location /v1/jobs/{id}, id 32 hex digits, status
@@ -1086,6 +1114,7 @@ static Suite *http_suite(void)
     tcase_add_test(basic, test_cache_behaviour);
     tcase_add_test(basic, test_memory_cache);
     tcase_add_test(basic, test_cache_persists_across_restart);
+    tcase_add_test(basic, test_header_sizes);
     tcase_add_test(basic, test_concurrent_clients);
     tcase_add_test(basic, test_degraded_database);
     tcase_add_test(basic, test_corrupt_database);

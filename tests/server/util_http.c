@@ -59,20 +59,26 @@ int http_request(int port, const char *method, const char *path, const char *ext
         close(fd);
         return -1;
     }
-    char head[4096];
+    size_t headsz = (extra != NULL ? strlen(extra) : 0) + 512;
+    char *head = malloc(headsz);
+    if (head == NULL) {
+        close(fd);
+        return -1;
+    }
     int hn;
     if (chunk > 0)
-        hn = snprintf(head, sizeof head, "%s %s HTTP/1.1\r\nHost: 127.0.0.1:%d\r\n"
+        hn = snprintf(head, headsz, "%s %s HTTP/1.1\r\nHost: 127.0.0.1:%d\r\n"
                       "Connection: close\r\nTransfer-Encoding: chunked\r\n%s\r\n",
                       method, path, port, extra ? extra : "");
     else if (body != NULL)
-        hn = snprintf(head, sizeof head, "%s %s HTTP/1.1\r\nHost: 127.0.0.1:%d\r\n"
+        hn = snprintf(head, headsz, "%s %s HTTP/1.1\r\nHost: 127.0.0.1:%d\r\n"
                       "Connection: close\r\nContent-Length: %zu\r\n%s\r\n",
                       method, path, port, len, extra ? extra : "");
     else
-        hn = snprintf(head, sizeof head, "%s %s HTTP/1.1\r\nHost: 127.0.0.1:%d\r\n"
+        hn = snprintf(head, headsz, "%s %s HTTP/1.1\r\nHost: 127.0.0.1:%d\r\n"
                       "Connection: close\r\n%s\r\n", method, path, port, extra ? extra : "");
-    int failed = hn <= 0 || (size_t)hn >= sizeof head || send_str(fd, head) != 0;
+    int failed = hn <= 0 || (size_t)hn >= headsz || send_str(fd, head) != 0;
+    free(head);
     if (!failed && body != NULL && chunk == 0)
         failed = send_all(fd, body, len) != 0;
     if (!failed && chunk > 0) {
@@ -125,9 +131,17 @@ int http_request(int port, const char *method, const char *path, const char *ext
 int http_post_json(int port, const char *path, const char *extra, const char *json,
                    http_resp *out)
 {
-    char hdr[2048];
-    snprintf(hdr, sizeof hdr, "Content-Type: application/json\r\n%s", extra ? extra : "");
-    return http_request(port, "POST", path, hdr, json, strlen(json), 0, out);
+    size_t n = (extra != NULL ? strlen(extra) : 0) + 64;
+    char *hdr = malloc(n);
+    if (hdr == NULL) {
+        memset(out, 0, sizeof *out);
+        out->status = -1;
+        return -1;
+    }
+    snprintf(hdr, n, "Content-Type: application/json\r\n%s", extra ? extra : "");
+    int rc = http_request(port, "POST", path, hdr, json, strlen(json), 0, out);
+    free(hdr);
+    return rc;
 }
 
 int http_get(int port, const char *path, const char *extra, http_resp *out)
