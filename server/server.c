@@ -705,11 +705,15 @@ static int64_t thread_cpu_us(void)
 }
 
 /* After a batch that took used_us of CPU, rests so that the writer's share of one core stays
- * at most cache_write_share percent; returns at once when stopping. Called under wq_lock. */
+ * at most cache_write_share percent while analyses run or wait; when none does, the CPU is
+ * free and it goes on at once (so at a light load everything is written without delay).
+ * Returns at once when stopping. Called under wq_lock. */
 static void writer_rest(srv_server *s, int64_t used_us)
 {
     int share = s->cfg->cache_write_share;
     if (share >= 100 || used_us <= 0)
+        return;
+    if (srv_pool_busy(s->pool) == 0 && srv_pool_depth(s->pool) == 0)
         return;
     int64_t rest_us = used_us * (100 - share) / share;
     struct timespec until;
@@ -1880,9 +1884,6 @@ int srv_server_start(const srv_config *cfg, srv_server **out, char *err, size_t 
         goto fail;
     }
     open_stores(s);
-    if (pthread_create(&s->writer, NULL, writer_main, s) == 0)
-        s->writer_started = 1;
-
     rc = srv_pool_create(s->nworkers, cfg->queue, &s->pool);
     if (rc == 0)
         rc = srv_pool_create(s->njob_workers, 1, &s->job_pool);   /* jobs are forced in */
@@ -1890,6 +1891,8 @@ int srv_server_start(const srv_config *cfg, srv_server **out, char *err, size_t 
         snprintf(err, errsz, "cannot start %d worker threads", s->nworkers);
         goto fail;
     }
+    if (pthread_create(&s->writer, NULL, writer_main, s) == 0)   /* it reads s->pool */
+        s->writer_started = 1;
 
     struct sockaddr_storage ss;
     memset(&ss, 0, sizeof ss);
