@@ -129,10 +129,11 @@ struct srv_server {
     pthread_t writer;
     int writer_started;
     pthread_mutex_t wq_lock;        /* guards the fields below */
-    pthread_cond_t wq_work, wq_idle, wq_stopped;
+    pthread_cond_t wq_work, wq_idle, wq_stopped;   /* wq_stopped: stop or flush wanted */
     pending_put *wq_head, *wq_tail;
     size_t wq_bytes;
     int wq_busy, wq_stop;
+    int wq_flush;                   /* callers of wait_writes waiting: the writer does not rest */
 
     /* Housekeeping (job expiry). */
     pthread_t housekeeper;
@@ -717,7 +718,7 @@ static void writer_rest(srv_server *s, int64_t used_us)
     int share = s->cfg->cache_write_share;
     if (share >= 100 || used_us <= 0)
         return;
-    if (srv_pool_busy(s->pool) == 0 && srv_pool_depth(s->pool) == 0)
+    if (s->wq_flush > 0 || (srv_pool_busy(s->pool) == 0 && srv_pool_depth(s->pool) == 0))
         return;
     int64_t rest_us = used_us * (100 - share) / share;
     struct timespec until;
@@ -725,7 +726,8 @@ static void writer_rest(srv_server *s, int64_t used_us)
     int64_t ns = until.tv_nsec + (rest_us % 1000000) * 1000;
     until.tv_sec += (time_t)(rest_us / 1000000 + ns / 1000000000);
     until.tv_nsec = (long)(ns % 1000000000);
-    while (!s->wq_stop && pthread_cond_timedwait(&s->wq_stopped, &s->wq_lock, &until) == 0) {
+    while (!s->wq_stop && s->wq_flush == 0 &&
+           pthread_cond_timedwait(&s->wq_stopped, &s->wq_lock, &until) == 0) {
     }
 }
 
@@ -775,9 +777,12 @@ static void wait_writes(srv_server *s, int64_t max_us)
     until.tv_sec += (time_t)(max_us / 1000000 + ns / 1000000000);
     until.tv_nsec = (long)(ns % 1000000000);
     pthread_mutex_lock(&s->wq_lock);
+    s->wq_flush++;   /* someone waits: no rest until the queue is written */
+    pthread_cond_broadcast(&s->wq_stopped);
     while ((s->wq_head != NULL || s->wq_busy) &&
            pthread_cond_timedwait(&s->wq_idle, &s->wq_lock, &until) == 0) {
     }
+    s->wq_flush--;
     pthread_mutex_unlock(&s->wq_lock);
 }
 
