@@ -371,6 +371,23 @@ static int modulus_within(double re, double im, double tiny)
     return hypot(re, im) <= tiny;
 }
 
+/* Shared start of the Hessenberg solves: writes row 0 of sI - H into r and returns the
+ * threshold under which a pivot counts as zero, eps (|s| + |H|); |s| is exactly hypot's value
+ * on the axes, where the response is evaluated. */
+static double first_row(const core_freqresp_plan *plan, double s_re, double s_im,
+                        double *r_re, double *r_im)
+{
+    const double *h = plan->h;
+    double s_abs = s_re == 0.0 ? fabs(s_im) : s_im == 0.0 ? fabs(s_re) : hypot(s_re, s_im);
+    for (int j = 0; j < plan->n; j++) {
+        r_re[j] = -h[j];
+        r_im[j] = 0.0;
+    }
+    r_re[0] += s_re;
+    r_im[0] += s_im;
+    return DBL_EPSILON * (s_abs + plan->hnorm);
+}
+
 static int solve_hessenberg(core_freqresp_plan *plan, double s_re, double s_im)
 {
     int n = plan->n, m = plan->m;
@@ -379,18 +396,10 @@ static int solve_hessenberg(core_freqresp_plan *plan, double s_re, double s_im)
     double *r_re = plan->r_re, *r_im = plan->r_im;
     double *x_re = plan->x_re, *x_im = plan->x_im;
     double *y_re = plan->y_re, *y_im = plan->y_im;
-    /* |s| (exactly hypot's value on the axes, where the response is evaluated) */
-    double s_abs = s_re == 0.0 ? fabs(s_im) : s_im == 0.0 ? fabs(s_re) : hypot(s_re, s_im);
-    double tiny = DBL_EPSILON * (s_abs + plan->hnorm);
+    double tiny = first_row(plan, s_re, s_im, r_re, r_im);
     int singular = 0;
 
-    /* r = row 0 of sI - H, y = row 0 of Bt. */
-    for (int j = 0; j < n; j++) {
-        r_re[j] = -h[j];
-        r_im[j] = 0.0;
-    }
-    r_re[0] += s_re;
-    r_im[0] += s_im;
+    /* r = row 0 of sI - H (first_row), y = row 0 of Bt. */
     for (int c = 0; c < m; c++) {
         y_re[c] = plan->bt[c];
         y_im[c] = 0.0;
@@ -504,16 +513,9 @@ static int solve_hessenberg_siso(core_freqresp_plan *plan, double s_re, double s
     double *restrict u_re = plan->u_re, *restrict u_im = plan->u_im;
     double *restrict r_re = plan->r_re, *restrict r_im = plan->r_im;
     double *restrict x_re = plan->x_re, *restrict x_im = plan->x_im;
-    double s_abs = s_re == 0.0 ? fabs(s_im) : s_im == 0.0 ? fabs(s_re) : hypot(s_re, s_im);
-    double tiny = DBL_EPSILON * (s_abs + plan->hnorm);
+    double tiny = first_row(plan, s_re, s_im, r_re, r_im);
     int singular = 0;
 
-    for (int j = 0; j < n; j++) {
-        r_re[j] = -h[j];
-        r_im[j] = 0.0;
-    }
-    r_re[0] += s_re;
-    r_im[0] += s_im;
     double y_re = bt[0], y_im = 0.0;
     for (int k = 0; k < n - 1; k++) {
         const double *next = h + (size_t)(k + 1) * n;
