@@ -701,6 +701,17 @@ static void write_pending(srv_server *s, pending_put *list)
     }
 }
 
+/* The CLOCK_REALTIME time us microseconds from now, for pthread_cond_timedwait. */
+static struct timespec realtime_after(int64_t us)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_REALTIME, &t);
+    int64_t ns = t.tv_nsec + (us % 1000000) * 1000;
+    t.tv_sec += (time_t)(us / 1000000 + ns / 1000000000);
+    t.tv_nsec = (long)(ns % 1000000000);
+    return t;
+}
+
 static int64_t thread_cpu_us(void)
 {
     struct timespec ts;
@@ -721,11 +732,7 @@ static void writer_rest(srv_server *s, int64_t used_us)
     if (s->wq_flush > 0 || (srv_pool_busy(s->pool) == 0 && srv_pool_depth(s->pool) == 0))
         return;
     int64_t rest_us = used_us * (100 - share) / share;
-    struct timespec until;
-    clock_gettime(CLOCK_REALTIME, &until);
-    int64_t ns = until.tv_nsec + (rest_us % 1000000) * 1000;
-    until.tv_sec += (time_t)(rest_us / 1000000 + ns / 1000000000);
-    until.tv_nsec = (long)(ns % 1000000000);
+    struct timespec until = realtime_after(rest_us);
     while (!s->wq_stop && s->wq_flush == 0 &&
            pthread_cond_timedwait(&s->wq_stopped, &s->wq_lock, &until) == 0) {
     }
@@ -771,11 +778,7 @@ static void *writer_main(void *arg)
 /* Waits (at most max_us) until the results queued so far are written. */
 static void wait_writes(srv_server *s, int64_t max_us)
 {
-    struct timespec until;
-    clock_gettime(CLOCK_REALTIME, &until);
-    int64_t ns = until.tv_nsec + (max_us % 1000000) * 1000;
-    until.tv_sec += (time_t)(max_us / 1000000 + ns / 1000000000);
-    until.tv_nsec = (long)(ns % 1000000000);
+    struct timespec until = realtime_after(max_us);
     pthread_mutex_lock(&s->wq_lock);
     s->wq_flush++;   /* someone waits: no rest until the queue is written */
     pthread_cond_broadcast(&s->wq_stopped);
