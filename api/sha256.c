@@ -2,7 +2,16 @@
 #include "api/sha256.h"
 
 #include <assert.h>
+#include <stdatomic.h>
 #include <string.h>
+
+#if (defined(__x86_64__) || defined(__i386__)) && defined(__GNUC__)
+#define HAVE_SHANI_CODE 1
+#include <cpuid.h>
+#include <immintrin.h>
+#else
+#define HAVE_SHANI_CODE 0
+#endif
 
 /* FIPS 180-4 section 4.2.2: the first 32 bits of the fractional parts of the cube roots of
  * the first 64 primes. */
@@ -39,8 +48,8 @@ static void store_be32(uint8_t *p, uint32_t v)
     p[3] = (uint8_t)v;
 }
 
-/* One 512-bit block into the hash state (FIPS 180-4 6.2.2). */
-static void compress(uint32_t h[8], const uint8_t block[64])
+/* One 512-bit block into the hash state (FIPS 180-4 6.2.2), in portable C. */
+static void compress_block(uint32_t h[8], const uint8_t block[64])
 {
     uint32_t w[64];
     for (int t = 0; t < 16; t++)
@@ -78,6 +87,139 @@ static void compress(uint32_t h[8], const uint8_t block[64])
     h[7] += hh;
 }
 
+/* nblocks consecutive 64-byte blocks into h, portable C. */
+static void compress_portable(uint32_t h[8], const uint8_t *blocks, size_t nblocks)
+{
+    for (size_t i = 0; i < nblocks; i++)
+        compress_block(h, blocks + 64 * i);
+}
+
+#if HAVE_SHANI_CODE
+/* nblocks consecutive 64-byte blocks into h with the SHA extensions (Intel SDM vol. 2:
+ * SHA256RNDS2, SHA256MSG1, SHA256MSG2).
+ *
+ * SHA256RNDS2 does two rounds of FIPS 180-4 6.2.2 step 3. Its state operands are packed in
+ * 32-bit lanes, highest lane first: one register holds A, B, E, F, the other C, D, G, H; the
+ * low two lanes of the implicit third operand hold W_t + K_t for the two rounds (the lower
+ * lane first). It returns the new A, B, E, F; the new C, D, G, H is the old A, B, E, F, so
+ * two registers that swap roles every call carry the whole state.
+ *
+ * The schedule W_16..W_63 goes four words at a time, lanes ascending with t. SHA256MSG1(X, Y)
+ * gives W_t + sigma0(W_t+1) for the four words of X (Y supplies W_t+4); adding W_t+9..W_t+12
+ * and SHA256MSG2 with W_t+14, W_t+15 (the top lanes of its second operand) gives
+ * W_t+16..W_t+19, sigma1 of the first two new words feeding the last two. */
+__attribute__((target("sha,sse4.1,ssse3"))) static void
+compress_shani(uint32_t h[8], const uint8_t *blocks, size_t nblocks)
+{
+    /* in each 32-bit lane, bytes in reverse order: big-endian words to native */
+    const __m128i bswap = _mm_set_epi8(12, 13, 14, 15, 8, 9, 10, 11, 4, 5, 6, 7, 0, 1, 2, 3);
+    __m128i abef = _mm_set_epi32((int)h[0], (int)h[1], (int)h[4], (int)h[5]);
+    __m128i cdgh = _mm_set_epi32((int)h[2], (int)h[3], (int)h[6], (int)h[7]);
+
+    for (size_t blk = 0; blk < nblocks; blk++) {
+        const uint8_t *p = blocks + 64 * blk;
+        __m128i x[4]; /* x[g % 4]: W_4g .. W_4g+3 */
+        __m128i abef0 = abef, cdgh0 = cdgh;
+
+        for (int i = 0; i < 4; i++)
+            x[i] = _mm_shuffle_epi8(_mm_loadu_si128((const __m128i *)(const void *)(p + 16 * i)),
+                                    bswap);
+#pragma GCC unroll 16
+        for (int g = 0; g < 16; g++) {
+            if (g >= 4) {
+                /* x[g % 4] holds W_4g-16..; the others W_4g-12.., W_4g-8.., W_4g-4.. */
+                __m128i w16 = x[g & 3], w12 = x[(g + 1) & 3], w8 = x[(g + 2) & 3],
+                        w4 = x[(g + 3) & 3];
+                __m128i t = _mm_sha256msg1_epu32(w16, w12);
+                t = _mm_add_epi32(t, _mm_alignr_epi8(w4, w8, 4));
+                x[g & 3] = _mm_sha256msg2_epu32(t, w4);
+            }
+            __m128i wk = _mm_add_epi32(x[g & 3],
+                                       _mm_loadu_si128((const __m128i *)(const void *)(K + 4 * g)));
+            cdgh = _mm_sha256rnds2_epu32(cdgh, abef, wk);
+            /* cdgh now holds the new A, B, E, F; the old abef is the new C, D, G, H */
+            abef = _mm_sha256rnds2_epu32(abef, cdgh, _mm_shuffle_epi32(wk, 0x0e));
+        }
+        abef = _mm_add_epi32(abef, abef0);
+        cdgh = _mm_add_epi32(cdgh, cdgh0);
+    }
+    uint32_t lo[4], hi[4];
+    _mm_storeu_si128((__m128i *)(void *)lo, abef); /* lanes F, E, B, A */
+    _mm_storeu_si128((__m128i *)(void *)hi, cdgh); /* lanes H, G, D, C */
+    h[0] = lo[3];
+    h[1] = lo[2];
+    h[2] = hi[3];
+    h[3] = hi[2];
+    h[4] = lo[1];
+    h[5] = lo[0];
+    h[6] = hi[1];
+    h[7] = hi[0];
+}
+
+/* 1 when this CPU has SHA (CPUID leaf 7, EBX bit 29), SSE4.1 and SSSE3 (leaf 1, ECX bits
+ * 19 and 9), else 0. */
+static int cpu_has_shani(void)
+{
+    unsigned a, b, c, d;
+    if (__get_cpuid(1, &a, &b, &c, &d) == 0)
+        return 0;
+    if ((c & (1u << 19)) == 0 || (c & (1u << 9)) == 0)
+        return 0;
+    if (__get_cpuid_max(0, NULL) < 7)
+        return 0;
+    __cpuid_count(7, 0, a, b, c, d);
+    return (b & (1u << 29)) != 0;
+}
+#endif
+
+/* The implementation in use: 0 not chosen yet, else an api_sha256_impl value. */
+static atomic_int chosen;
+
+static int detect(void)
+{
+#if HAVE_SHANI_CODE
+    if (cpu_has_shani())
+        return API_SHA256_SHANI;
+#endif
+    return API_SHA256_PORTABLE;
+}
+
+int api_sha256_select(int impl)
+{
+    if (impl == API_SHA256_AUTO) {
+        atomic_store_explicit(&chosen, detect(), memory_order_relaxed);
+        return 0;
+    }
+    if (impl == API_SHA256_PORTABLE ||
+        (impl == API_SHA256_SHANI && detect() == API_SHA256_SHANI)) {
+        atomic_store_explicit(&chosen, impl, memory_order_relaxed);
+        return 0;
+    }
+    return -1;
+}
+
+int api_sha256_impl(void)
+{
+    int impl = atomic_load_explicit(&chosen, memory_order_relaxed);
+    if (impl == 0) {
+        impl = detect();
+        atomic_store_explicit(&chosen, impl, memory_order_relaxed);
+    }
+    return impl;
+}
+
+/* nblocks 64-byte blocks into h, by the chosen implementation. */
+static void compress(uint32_t h[8], const uint8_t *blocks, size_t nblocks)
+{
+#if HAVE_SHANI_CODE
+    if (api_sha256_impl() == API_SHA256_SHANI) {
+        compress_shani(h, blocks, nblocks);
+        return;
+    }
+#endif
+    compress_portable(h, blocks, nblocks);
+}
+
 /* Starts a digest (FIPS 180-4 5.3.3 initial hash value). Cannot fail. */
 void api_sha256_init(api_sha256 *ctx)
 {
@@ -106,13 +248,14 @@ void api_sha256_update(api_sha256 *ctx, const void *data, size_t len)
         len -= take;
         if (ctx->fill < 64)
             return;
-        compress(ctx->h, ctx->block);
+        compress(ctx->h, ctx->block, 1);
         ctx->fill = 0;
     }
-    while (len >= 64) {
-        compress(ctx->h, p);
-        p += 64;
-        len -= 64;
+    if (len >= 64) {
+        size_t nblocks = len / 64;
+        compress(ctx->h, p, nblocks);
+        p += 64 * nblocks;
+        len -= 64 * nblocks;
     }
     if (len > 0) {
         memcpy(ctx->block, p, len);
@@ -129,13 +272,13 @@ void api_sha256_final(api_sha256 *ctx, uint8_t digest[32])
     ctx->block[ctx->fill++] = 0x80;
     if (ctx->fill > 56) {
         memset(ctx->block + ctx->fill, 0, 64 - ctx->fill);
-        compress(ctx->h, ctx->block);
+        compress(ctx->h, ctx->block, 1);
         ctx->fill = 0;
     }
     memset(ctx->block + ctx->fill, 0, 56 - ctx->fill);
     store_be32(ctx->block + 56, (uint32_t)(bits >> 32));
     store_be32(ctx->block + 60, (uint32_t)bits);
-    compress(ctx->h, ctx->block);
+    compress(ctx->h, ctx->block, 1);
     for (int i = 0; i < 8; i++)
         store_be32(digest + 4 * i, ctx->h[i]);
     memset(ctx, 0, sizeof *ctx);
