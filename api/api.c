@@ -326,6 +326,8 @@ const char *api_call_analysis(const api_call *call)
     return call->an->name;
 }
 
+#define CANON_START 1000
+
 /* Computes the canonical text of call once (the caller holds lazy_lock); canon_state -1 on
  * out of memory. */
 static void canon_compute(api_call *call)
@@ -335,6 +337,9 @@ static void canon_compute(api_call *call)
     if (call->canon_state != 0)
         return;
     api_buf_init(&b, 0);
+    /* room for a typical small request at once, instead of growing from 64 bytes by
+     * copies (only advice: the buffer grows past it as needed) */
+    api_buf_reserve(&b, CANON_START);
     if (api_canon_write(&b, call->root) == 0)
         call->canonical = api_buf_take(&b, &call->canonical_len);
     else

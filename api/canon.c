@@ -25,6 +25,28 @@ static int key_cmp(const void *a, const void *b)
     return x->len < y->len ? -1 : x->len > y->len;
 }
 
+/* Objects of up to this many members sort their keys on the stack, by insertion (requests
+ * have a handful of keys a level); larger ones by qsort on the heap. Object keys are unique
+ * (duplicates are refused when parsing), so both give the one order key_cmp defines. */
+#define SMALL_OBJECT 16
+
+static void sort_keys(key_ref *keys, size_t n)
+{
+    if (n > SMALL_OBJECT) {
+        qsort(keys, n, sizeof *keys, key_cmp);
+        return;
+    }
+    for (size_t i = 1; i < n; i++) {
+        key_ref x = keys[i];
+        size_t j = i;
+        while (j > 0 && key_cmp(&keys[j - 1], &x) > 0) {
+            keys[j] = keys[j - 1];
+            j--;
+        }
+        keys[j] = x;
+    }
+}
+
 static void write_string(api_buf *b, const char *s, size_t len)
 {
     static const char hex[] = "0123456789abcdef";
@@ -70,12 +92,16 @@ int api_canon_write(api_buf *b, const json_t *v)
     switch (json_typeof(v)) {
     case JSON_OBJECT: {
         size_t n = json_object_size(v), k = 0;
-        key_ref *keys = malloc((n > 0 ? n : 1) * sizeof *keys);
+        key_ref small[SMALL_OBJECT];
+        key_ref *keys = small;
         void *it;
-        if (keys == NULL) {
-            api_buf_free(b);
-            b->failed = 1;
-            return -1;
+        if (n > SMALL_OBJECT) {
+            keys = malloc(n * sizeof *keys);
+            if (keys == NULL) {
+                api_buf_free(b);
+                b->failed = 1;
+                return -1;
+            }
         }
         for (it = json_object_iter((json_t *)v); it != NULL && k < n;
              it = json_object_iter_next((json_t *)v, it)) {
@@ -84,7 +110,7 @@ int api_canon_write(api_buf *b, const json_t *v)
             keys[k].value = json_object_iter_value(it);
             k++;
         }
-        qsort(keys, k, sizeof *keys, key_cmp);
+        sort_keys(keys, k);
         api_buf_append(b, "{", 1);
         for (size_t i = 0; i < k; i++) {
             if (i > 0)
@@ -94,7 +120,8 @@ int api_canon_write(api_buf *b, const json_t *v)
             api_canon_write(b, keys[i].value);
         }
         api_buf_append(b, "}", 1);
-        free(keys);
+        if (keys != small)
+            free(keys);
         break;
     }
     case JSON_ARRAY:

@@ -1,11 +1,13 @@
 /* Frequency-domain results: bode and psd (model and data forms). */
 #include <complex.h>
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "api/internal.h"
+#include "api/numfmt.h"
 #include "core/freqresp.h"
 #include "core/psd.h"
 
@@ -116,6 +118,33 @@ static int has_minus_infinity(const double *x, size_t n)
     return 0;
 }
 
+/* Reserves room for the whole JSON reply of a bode run at once, so that the buffer is not
+ * copied as it grows: every array at its worst case (API_FMT_DOUBLES_MAX, which is what
+ * api_buf_doubles reserves for it), the keys and punctuation, and the channel names at their
+ * worst escaped length (6 bytes a byte). An over-estimate only costs address space: the
+ * pages never written are never touched. Nothing happens when the bound would pass the
+ * reply's cap (the buffer then grows as before). */
+static void reserve_bode(const api_call *call, result *r)
+{
+    const core_ss *sys = &call->sys;
+    size_t N = call->nw, nch = (size_t)sys->p * (size_t)sys->m;
+    size_t arrays = (call->w_hz ? 2 : 1) + 3 * nch, names = 0;
+    char b[32];
+
+    if (!r->want_json || N >= SIZE_MAX / 64 / (arrays + 1))
+        return;
+    for (int j = 0; j < sys->m; j++)
+        names += strlen(core_ss_input_name(sys, j, b, sizeof b));
+    for (int i = 0; i < sys->p; i++)
+        names += strlen(core_ss_output_name(sys, i, b, sizeof b));
+    if (names > SIZE_MAX / 64 / (nch + 1))
+        return;
+    /* per array: brackets, "key": and a comma (keys are at most 14 bytes); per channel:
+     * {"input":"","output":""} and its two names, fewer bytes than all the names */
+    size_t bound = arrays * (API_FMT_DOUBLES_MAX(N) + 2 + 20) + nch * (32 + 6 * names) + 64;
+    api_buf_reserve(&r->json, bound);
+}
+
 int api_run_bode(const api_call *call, const core_ctl *ctl, result *r)
 {
     const core_ss *sys = &call->sys;
@@ -140,6 +169,7 @@ int api_run_bode(const api_call *call, const core_ctl *ctl, result *r)
     err = core_bode(sys, call->w, N, H, mag, db, ph);
     if (err != CORE_OK)
         return err;
+    reserve_bode(call, r);
     write_axis(call, r);
     res_key(r, "channels");
     res_open_arr(r);

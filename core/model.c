@@ -94,9 +94,29 @@ int core_ss_copy(core_ss *dst, const core_ss *src)
     return CORE_OK;
 }
 
+/* prefix and the decimal index (as "%c%d" prints them, truncated to bufsz - 1 bytes) into
+ * buf; written digit by digit, as every reply names its channels this way. */
 static const char *default_name(char prefix, int index, char *buf, size_t bufsz)
 {
-    snprintf(buf, bufsz, "%c%d", prefix, index);
+    char tmp[16];
+    size_t len = 0, k = sizeof tmp;
+    /* magnitude as unsigned: no overflow for INT_MIN */
+    unsigned mag = index < 0 ? 0u - (unsigned)index : (unsigned)index;
+
+    do {
+        tmp[--k] = (char)('0' + mag % 10u);
+        mag /= 10u;
+    } while (mag > 0);
+    if (index < 0)
+        tmp[--k] = '-';
+    tmp[--k] = prefix;
+    if (bufsz == 0)
+        return buf;
+    len = sizeof tmp - k;
+    if (len > bufsz - 1)
+        len = bufsz - 1;
+    memcpy(buf, tmp + k, len);
+    buf[len] = '\0';
     return buf;
 }
 

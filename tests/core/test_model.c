@@ -876,6 +876,25 @@ START_TEST(select_channel)
 }
 END_TEST
 
+/* Unnamed channels are called u<j> and y<i> (core/model.h: "u0.., y0.."), the index in
+ * decimal with no padding; a short buffer gets the name truncated and terminated, as
+ * snprintf would give it. Expected strings written out by hand from that convention. */
+START_TEST(default_channel_names)
+{
+    core_ss ss;
+    char buf[32], tiny[3];
+    ck_assert_int_eq(core_ss_init(&ss, 1, 12, 1), CORE_OK);
+    ck_assert_str_eq(core_ss_input_name(&ss, 0, buf, sizeof buf), "u0");
+    ck_assert_str_eq(core_ss_input_name(&ss, 9, buf, sizeof buf), "u9");
+    ck_assert_str_eq(core_ss_input_name(&ss, 10, buf, sizeof buf), "u10");
+    ck_assert_str_eq(core_ss_input_name(&ss, 11, buf, sizeof buf), "u11");
+    ck_assert_str_eq(core_ss_output_name(&ss, 0, buf, sizeof buf), "y0");
+    ck_assert_str_eq(core_ss_input_name(&ss, 11, tiny, sizeof tiny), "u1");
+    ck_assert_str_eq(core_ss_output_name(&ss, 0, tiny, 1), "");
+    core_ss_free(&ss);
+}
+END_TEST
+
 static Suite *model_suite(void)
 {
     Suite *s = suite_create("model");
@@ -902,6 +921,7 @@ static Suite *model_suite(void)
     tcase_add_test(ic, feedback_singular_loop);
     tcase_add_test(ic, interconnect_names);
     tcase_add_test(ic, select_channel);
+    tcase_add_test(ic, default_channel_names);
     suite_add_tcase(s, ic);
     return s;
 }
