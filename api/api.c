@@ -7,6 +7,7 @@
 
 #include "api/fastjson.h"
 #include "api/internal.h"
+#include "api/quickjson.h"
 #include "api/sha256.h"
 
 extern const api_field api_fields_bode[], api_fields_step[], api_fields_lsim[],
@@ -248,10 +249,19 @@ int api_prepare(const char *analysis, const char *body, size_t len, const api_li
     /* large numeric arrays are read here, jansson gets the rest (api/fastjson.h) */
     if (api_fast_scan(body, len, &fast) != 0)
         goto internal;
-    root = json_loadb(fast.text != NULL ? fast.text : body, fast.text != NULL ? fast.len : len,
-                      JSON_REJECT_DUPLICATES | JSON_DECODE_ANY | JSON_ALLOW_NUL |
-                          JSON_DECODE_INT_AS_REAL,
-                      &jerr);
+    {
+        const char *text = fast.text != NULL ? fast.text : body;
+        size_t text_len = fast.text != NULL ? fast.len : len;
+        /* the quick reader builds the same tree for the plain bodies it takes (see
+         * api/quickjson.h); jansson reads the rest and reports every error */
+        if (api_quick_json_enabled)
+            root = api_quick_load(text, text_len);
+        if (root == NULL)
+            root = json_loadb(text, text_len,
+                              JSON_REJECT_DUPLICATES | JSON_DECODE_ANY | JSON_ALLOW_NUL |
+                                  JSON_DECODE_INT_AS_REAL,
+                              &jerr);
+    }
     if (root != NULL && api_fast_restore(root, &fast) != 0)
         goto internal;
     if (root == NULL)
