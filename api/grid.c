@@ -95,14 +95,16 @@ int api_freq_grid(vctx *c, json_t *req, api_call *call)
         if (vc_numbers(c, v, "/w", 1, maxp, &call->w, &call->nw) != 0)
             return -1;
         for (size_t k = 0; k < call->nw; k++) {
-            char sub[API_PATH_MAX];
-            vc_index(sub, "/w", k);
-            if (call->w[k] < 0.0) {
-                vc_fail(c, sub, "frequencies must not be negative");
-                return -1;
-            }
-            if (k > 0 && !(call->w[k] > call->w[k - 1])) {
-                vc_fail(c, sub, "frequencies must be strictly increasing");
+            const char *why = NULL;
+            if (call->w[k] < 0.0)
+                why = "frequencies must not be negative";
+            else if (k > 0 && !(call->w[k] > call->w[k - 1]))
+                why = "frequencies must be strictly increasing";
+            if (why != NULL) {
+                /* the path only for the message */
+                char sub[API_PATH_MAX];
+                vc_index(sub, "/w", k);
+                vc_fail(c, sub, "%s", why);
                 return -1;
             }
         }

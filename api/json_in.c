@@ -120,8 +120,8 @@ int vc_check_object(vctx *c, json_t *obj, const char *path, const api_field *fie
                 break;
             }
         }
-        vc_join(sub, path, key);
         if (f == NULL) {
+            vc_join(sub, path, key);
             char allowed[400];
             size_t used = 0;
             allowed[0] = '\0';
@@ -138,6 +138,8 @@ int vc_check_object(vctx *c, json_t *obj, const char *path, const api_field *fie
         }
         if (!type_ok(val, f->types)) {
             char want[120];
+            /* the path is built only for a message (a valid request needs none) */
+            vc_join(sub, path, key);
             describe_types(f->types, want, sizeof want);
             if (json_is_number(val) && !isfinite(json_number_value(val)))
                 vc_fail(c, sub, "must be finite");
