@@ -6,18 +6,23 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/random.h>
+#include <time.h>
+
+#define KEY_MAX 64
 
 typedef struct entry entry;
 struct entry {
     entry *hnext;            /* hash chain */
     entry *prev, *next;      /* LRU list: head is the most recently used */
-    char key[65];
-    int touched;
-    int64_t tick;
+    uint64_t hash;           /* hash_key of key: compared before the key, reused to unlink */
+    srv_body *body;          /* the cache's reference */
+    char *ctype;             /* in the entry's allocation, after it */
     size_t charge;
-    size_t len;
-    char *ctype;             /* these two share one allocation after the entry */
-    char *body;
+    int64_t tick;
+    int touched;
+    unsigned klen;
+    char key[KEY_MAX + 1];
 };
 
 typedef struct shard {
@@ -31,19 +36,64 @@ typedef struct shard {
 } shard;
 
 struct srv_memcache {
+    uint64_t seed;           /* per cache, random: where a key lands cannot be predicted */
     int nshards;
     shard shards[];
 };
 
-/* FNV-1a over the key: keys are hex digests, so any bits would do; this mixes them all. */
-static uint64_t hash_key(const char *key)
+/* The murmur3 finalizer: a bijection of 64 bits in which every input bit reaches every output
+ * bit. */
+static uint64_t mix64(uint64_t x)
 {
-    uint64_t h = 1469598103934665603ull;
-    for (; *key != '\0'; key++) {
-        h ^= (unsigned char)*key;
-        h *= 1099511628211ull;
+    x ^= x >> 33;
+    x *= 0xff51afd7ed558ccdull;
+    x ^= x >> 33;
+    x *= 0xc4ceb9fe1a85ec53ull;
+    x ^= x >> 33;
+    return x;
+}
+
+/* A seeded hash of the key's len bytes, read as 8-byte words in two independent lanes (a
+ * 64-character key is 8 multiplies, 4 deep, instead of FNV-1a's 64 in a row). The server's
+ * keys are SHA-256 digests of the request, so an attacker chooses them only by grinding
+ * requests; with the seed drawn at random for each cache, nobody outside can tell which
+ * bucket or shard a key falls in, so grinding cannot build a long chain. */
+static uint64_t hash_key(uint64_t seed, const char *key, size_t len)
+{
+    const uint64_t k = 0x9e3779b97f4a7c15ull;
+    uint64_t a = seed, b = seed ^ k;
+    size_t i = 0;
+    for (; i + 16 <= len; i += 16) {
+        uint64_t w0, w1;
+        memcpy(&w0, key + i, 8);
+        memcpy(&w1, key + i + 8, 8);
+        a = (a ^ w0) * k;
+        b = (b ^ w1) * k;
+        a ^= a >> 29;
+        b ^= b >> 29;
     }
-    return h;
+    for (; i + 8 <= len; i += 8) {
+        uint64_t w;
+        memcpy(&w, key + i, 8);
+        a = (a ^ w) * k;
+        a ^= a >> 29;
+    }
+    uint64_t tail = 0;
+    if (i < len)
+        memcpy(&tail, key + i, len - i);
+    b = (b ^ tail) * k;
+    return mix64(a ^ (b << 32 | b >> 32) ^ (uint64_t)len);
+}
+
+/* Fresh randomness for the seed; the clock and an address when the kernel gives none. */
+static uint64_t new_seed(const void *addr)
+{
+    uint64_t s = 0;
+    if (getrandom(&s, sizeof s, GRND_NONBLOCK) == (ssize_t)sizeof s)
+        return s;
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return mix64((uint64_t)t.tv_nsec ^ (uint64_t)t.tv_sec << 32 ^ (uint64_t)(uintptr_t)addr);
 }
 
 srv_memcache *srv_memcache_new(size_t max_bytes, int nshards)
@@ -52,6 +102,7 @@ srv_memcache *srv_memcache_new(size_t max_bytes, int nshards)
     srv_memcache *mc = calloc(1, sizeof *mc + (size_t)nshards * sizeof(shard));
     if (mc == NULL)
         return NULL;
+    mc->seed = new_seed(mc);
     mc->nshards = nshards;
     for (int i = 0; i < nshards; i++) {
         shard *sh = &mc->shards[i];
@@ -68,6 +119,12 @@ srv_memcache *srv_memcache_new(size_t max_bytes, int nshards)
     return mc;
 }
 
+static void entry_free(entry *e)
+{
+    srv_body_release(e->body);
+    free(e);
+}
+
 void srv_memcache_free(srv_memcache *mc)
 {
     if (mc == NULL)
@@ -77,7 +134,7 @@ void srv_memcache_free(srv_memcache *mc)
         entry *e = sh->head;
         while (e != NULL) {
             entry *next = e->next;
-            free(e);
+            entry_free(e);
             e = next;
         }
         free(sh->buckets);
@@ -91,11 +148,24 @@ static shard *shard_of(srv_memcache *mc, uint64_t h)
     return &mc->shards[(h >> 56) % (uint64_t)mc->nshards];
 }
 
-static entry **slot_of(shard *sh, const char *key, uint64_t h)
+/* The link that points at key's entry, or at the NULL ending its chain. */
+static entry **slot_of(shard *sh, const char *key, size_t klen, uint64_t h)
 {
     entry **p = &sh->buckets[h & (sh->nbuckets - 1)];
-    while (*p != NULL && strcmp((*p)->key, key) != 0)
+    while (*p != NULL &&
+           ((*p)->hash != h || (*p)->klen != klen || memcmp((*p)->key, key, klen) != 0))
         p = &(*p)->hnext;
+    return p;
+}
+
+/* The link that points at e, found by its stored hash and its address (no key compare). */
+static entry **slot_of_entry(shard *sh, const entry *e)
+{
+    entry **p = &sh->buckets[e->hash & (sh->nbuckets - 1)];
+    while (*p != e) {
+        assert(*p != NULL);
+        p = &(*p)->hnext;
+    }
     return p;
 }
 
@@ -133,7 +203,7 @@ static void keep_touch(shard *sh, const entry *e)
     t->tick = e->tick;
 }
 
-/* Unlinks e from its chain (at *slot) and the LRU list, and frees it. */
+/* Unlinks e from its chain (at *slot) and the LRU list and frees it. */
 static void remove_entry(shard *sh, entry **slot, entry *e)
 {
     assert(*slot == e);
@@ -141,7 +211,7 @@ static void remove_entry(shard *sh, entry **slot, entry *e)
     lru_unlink(sh, e);
     sh->bytes -= e->charge;
     sh->entries--;
-    free(e);
+    entry_free(e);
 }
 
 /* Doubles the table when the chains grow past two entries on average (best effort). */
@@ -157,7 +227,7 @@ static void maybe_grow(shard *sh)
         entry *e = sh->buckets[i];
         while (e != NULL) {
             entry *next = e->hnext;
-            size_t j = hash_key(e->key) & (n - 1);
+            size_t j = e->hash & (n - 1);
             e->hnext = b[j];
             b[j] = e;
             e = next;
@@ -168,31 +238,19 @@ static void maybe_grow(shard *sh)
     sh->nbuckets = n;
 }
 
-int srv_memcache_get(srv_memcache *mc, const char *key, char **body, size_t *len, char *ctype,
+/* Under the shard's lock: the entry of key, made the most recently used and touched with
+ * tick (when nonzero), its content type copied into ctype; NULL on a miss. */
+static entry *lookup(shard *sh, const char *key, size_t klen, uint64_t h, char *ctype,
                      size_t ctypesz, int64_t tick)
 {
-    assert(ctypesz >= 1);
-    uint64_t h = hash_key(key);
-    shard *sh = shard_of(mc, h);
-    int rc = 0;
-    pthread_mutex_lock(&sh->lock);
-    entry *e = *slot_of(sh, key, h);
+    entry *e = *slot_of(sh, key, klen, h);
     if (e == NULL)
-        goto unlock;
-    char *b = malloc(e->len + 1);
-    if (b == NULL) {
-        rc = -ENOMEM;
-        goto unlock;
-    }
-    memcpy(b, e->body, e->len);
-    b[e->len] = '\0';
+        return NULL;
     size_t cl = strlen(e->ctype);
     if (cl >= ctypesz)
         cl = ctypesz - 1;
     memcpy(ctype, e->ctype, cl);
     ctype[cl] = '\0';
-    *body = b;
-    *len = e->len;
     if (sh->head != e) {
         lru_unlink(sh, e);
         lru_push_front(sh, e);
@@ -201,39 +259,65 @@ int srv_memcache_get(srv_memcache *mc, const char *key, char **body, size_t *len
         e->tick = tick;
         e->touched = 1;
     }
+    return e;
+}
+
+int srv_memcache_get(srv_memcache *mc, const char *key, char **body, size_t *len, char *ctype,
+                     size_t ctypesz, int64_t tick)
+{
+    assert(ctypesz >= 1);
+    size_t klen = strlen(key);
+    if (klen > KEY_MAX)
+        return 0;   /* never stored */
+    uint64_t h = hash_key(mc->seed, key, klen);
+    shard *sh = shard_of(mc, h);
+    int rc = 0;
+    pthread_mutex_lock(&sh->lock);
+    entry *e = *slot_of(sh, key, klen, h);
+    if (e == NULL)
+        goto unlock;
+    /* the copy first, so that running out of memory changes nothing */
+    size_t n = e->body->len;
+    char *b = malloc(n + 1);
+    if (b == NULL) {
+        rc = -ENOMEM;
+        goto unlock;
+    }
+    memcpy(b, e->body->bytes, n + 1);
+    lookup(sh, key, klen, h, ctype, ctypesz, tick);
+    *body = b;
+    *len = n;
     rc = 1;
 unlock:
     pthread_mutex_unlock(&sh->lock);
     return rc;
 }
 
-int srv_memcache_put(srv_memcache *mc, const char *key, const char *content_type,
-                     const void *body, size_t len)
+int srv_memcache_get_ref(srv_memcache *mc, const char *key, srv_body **body, char *ctype,
+                         size_t ctypesz, int64_t tick)
 {
-    assert(strlen(key) < 65);
-    uint64_t h = hash_key(key);
+    assert(ctypesz >= 1);
+    size_t klen = strlen(key);
+    if (klen > KEY_MAX)
+        return 0;
+    uint64_t h = hash_key(mc->seed, key, klen);
     shard *sh = shard_of(mc, h);
-    size_t cl = strlen(content_type);
-    size_t charge = len + cl + SRV_MEMCACHE_OVERHEAD;
-    int rc = 0;
-    entry *n = NULL;
-    if (charge <= sh->max_bytes) {
-        n = malloc(sizeof *n + cl + 1 + len + 1);
-        if (n == NULL)
-            return -ENOMEM;
-        memset(n, 0, sizeof *n);
-        snprintf(n->key, sizeof n->key, "%s", key);
-        n->charge = charge;
-        n->len = len;
-        n->ctype = (char *)(n + 1);
-        memcpy(n->ctype, content_type, cl + 1);
-        n->body = n->ctype + cl + 1;
-        if (len > 0)
-            memcpy(n->body, body, len);
-        n->body[len] = '\0';
-    }
     pthread_mutex_lock(&sh->lock);
-    entry **slot = slot_of(sh, key, h);
+    entry *e = lookup(sh, key, klen, h, ctype, ctypesz, tick);
+    if (e != NULL)
+        *body = srv_body_ref(e->body);
+    pthread_mutex_unlock(&sh->lock);
+    return e != NULL;
+}
+
+/* Stores the entry n (made for key, hash h, in shard sh, holding its reference to the body)
+ * or, when n is NULL (too large for the shard), only removes the old entry of key. As
+ * srv_memcache_put from there on. */
+static int put_entry(shard *sh, const char *key, size_t klen, uint64_t h, entry *n)
+{
+    int rc = 0;
+    pthread_mutex_lock(&sh->lock);
+    entry **slot = slot_of(sh, key, klen, h);
     if (*slot != NULL) {
         if (n != NULL) {
             n->touched = (*slot)->touched;
@@ -247,16 +331,17 @@ int srv_memcache_put(srv_memcache *mc, const char *key, const char *content_type
         rc = 1;
         goto unlock;
     }
-    while (sh->bytes + charge > sh->max_bytes && sh->tail != NULL) {
+    while (sh->bytes + n->charge > sh->max_bytes && sh->tail != NULL) {
         entry *old = sh->tail;
         keep_touch(sh, old);
-        remove_entry(sh, slot_of(sh, old->key, hash_key(old->key)), old);
+        remove_entry(sh, slot_of_entry(sh, old), old);
     }
-    slot = slot_of(sh, key, h);   /* the chain may have changed */
+    /* key is in the table no more: the new entry goes first in its chain */
+    slot = &sh->buckets[h & (sh->nbuckets - 1)];
     n->hnext = *slot;
     *slot = n;
     lru_push_front(sh, n);
-    sh->bytes += charge;
+    sh->bytes += n->charge;
     sh->entries++;
     maybe_grow(sh);
 unlock:
@@ -264,6 +349,65 @@ unlock:
     return rc;
 }
 
+/* A new entry for key with content type ctype (cl bytes) charged charge; no body yet. */
+static entry *entry_new(const char *key, size_t klen, uint64_t h, const char *ctype, size_t cl,
+                        size_t charge)
+{
+    entry *n = malloc(sizeof *n + cl + 1);
+    if (n == NULL)
+        return NULL;
+    memset(n, 0, sizeof *n);
+    memcpy(n->key, key, klen);
+    n->key[klen] = '\0';
+    n->klen = (unsigned)klen;
+    n->hash = h;
+    n->charge = charge;
+    n->ctype = (char *)(n + 1);
+    memcpy(n->ctype, ctype, cl + 1);
+    return n;
+}
+
+int srv_memcache_put(srv_memcache *mc, const char *key, const char *content_type,
+                     const void *body, size_t len)
+{
+    size_t klen = strlen(key);
+    assert(klen <= KEY_MAX);
+    uint64_t h = hash_key(mc->seed, key, klen);
+    shard *sh = shard_of(mc, h);
+    size_t cl = strlen(content_type);
+    size_t charge = len + cl + SRV_MEMCACHE_OVERHEAD;
+    entry *n = NULL;
+    if (charge <= sh->max_bytes) {
+        n = entry_new(key, klen, h, content_type, cl, charge);
+        if (n == NULL)
+            return -ENOMEM;
+        n->body = srv_body_copy(body, len);
+        if (n->body == NULL) {
+            free(n);
+            return -ENOMEM;
+        }
+    }
+    return put_entry(sh, key, klen, h, n);
+}
+
+int srv_memcache_put_ref(srv_memcache *mc, const char *key, const char *content_type,
+                         srv_body *body)
+{
+    size_t klen = strlen(key);
+    assert(klen <= KEY_MAX);
+    uint64_t h = hash_key(mc->seed, key, klen);
+    shard *sh = shard_of(mc, h);
+    size_t cl = strlen(content_type);
+    size_t charge = body->len + cl + SRV_MEMCACHE_OVERHEAD;
+    entry *n = NULL;
+    if (charge <= sh->max_bytes) {
+        n = entry_new(key, klen, h, content_type, cl, charge);
+        if (n == NULL)
+            return -ENOMEM;
+        n->body = srv_body_ref(body);
+    }
+    return put_entry(sh, key, klen, h, n);
+}
 srv_cache_touch *srv_memcache_take_touches(srv_memcache *mc, size_t *n)
 {
     size_t cap = 0, count = 0;

@@ -1,7 +1,9 @@
 /* An in-memory cache of response bodies in front of SQLite, shared by every thread.
  *
- * Keys are 64-character strings (api_call_key hex); values are a content type and the exact
- * body bytes. Sharded by key: each shard has its own mutex, hash table and LRU list and holds
+ * Keys are strings of at most 64 characters (the server's are SHA-256 hex digests: api_call_key
+ * and the exact-request digest); values are a content type and the exact body bytes, held as
+ * a shared srv_body (server/body.h) so that a hit can hand the bytes out without a copy and a
+ * put can keep a body the caller already has. Sharded by key: each shard has its own mutex, hash table and LRU list and holds
  * at most max_bytes / nshards bytes, where an entry is charged its body, its content type and
  * SRV_MEMCACHE_OVERHEAD bytes of bookkeeping. A put evicts the shard's least recently used
  * entries until the new one fits.
@@ -16,6 +18,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "server/body.h"
 #include "server/store.h"
 
 #define SRV_MEMCACHE_OVERHEAD 128
@@ -41,6 +44,17 @@ int srv_memcache_get(srv_memcache *mc, const char *key, char **body, size_t *len
  * of that key is removed); -ENOMEM (nothing changed). */
 int srv_memcache_put(srv_memcache *mc, const char *key, const char *content_type,
                      const void *body, size_t len);
+/* srv_memcache_get without the copy: 1 on a hit with *body a new reference to the stored
+ * bytes (the caller releases it with srv_body_release; they stay valid until then even when
+ * the entry is evicted or replaced meanwhile), the content type and recency as for
+ * srv_memcache_get. 0 on a miss (outputs untouched). Cannot fail otherwise. */
+int srv_memcache_get_ref(srv_memcache *mc, const char *key, srv_body **body, char *ctype,
+                         size_t ctypesz, int64_t tick);
+/* srv_memcache_put of body's bytes without a copy: the cache takes its own reference to body
+ * when it stores it (the caller keeps its own). Return values and replacement as for
+ * srv_memcache_put. */
+int srv_memcache_put_ref(srv_memcache *mc, const char *key, const char *content_type,
+                         srv_body *body);
 /* The touches since the last call, in the order they happened per key (a key may come twice,
  * the later with the later tick): a malloc'd array
  * (caller frees) and its length in *n; NULL with *n = 0 when there are none. Clears them.
