@@ -27,6 +27,7 @@
 #include "server/headers.h"
 #include "server/keyset.h"
 #include "server/log.h"
+#include "server/body.h"
 #include "server/memcache.h"
 #include "server/metrics.h"
 #include "server/pool.h"
@@ -77,13 +78,14 @@ typedef struct worker_state {
     atomic_int cancel;   /* set by DELETE for the job in job_id */
 } worker_state;
 
-/* A result answered as a miss, waiting for the cache writer. */
+/* A result answered as a miss, waiting for the cache writer: a reference to the bytes the
+ * reply and the memory cache share. */
 typedef struct pending_put {
     struct pending_put *next;
     char key[65];
     char ctype[64];
     size_t len;
-    char body[];
+    srv_body *body;
 } pending_put;
 
 struct srv_server {
@@ -177,7 +179,8 @@ typedef struct request {
     int status;
     const char *ctype;
     char ctype_buf[64];       /* a content type read back from the cache */
-    char *rbody;              /* malloc'd, handed to MHD */
+    char *rbody;              /* malloc'd and handed to MHD, or the bytes of rshared */
+    srv_body *rshared;        /* a reference to shared bytes (the memory cache's), or NULL */
     size_t rlen;
     int gzipped;
     int vary;                 /* Vary: Accept, Accept-Encoding */
@@ -285,13 +288,43 @@ static const char *cors_match(const srv_config *cfg, const char *origin)
 
 /* ---- replies ---- */
 
+/* Drops rq's reply body, whether its own or a shared reference. */
+static void reply_drop(request *rq)
+{
+    if (rq->rshared != NULL)
+        srv_body_release(rq->rshared);
+    else
+        free(rq->rbody);
+    rq->rshared = NULL;
+    rq->rbody = NULL;
+}
+
+/* Sets the reply; rq takes body over (malloc'd, or NULL for none). */
 static void reply_set(request *rq, int status, const char *ctype, char *body, size_t len)
 {
-    free(rq->rbody);
+    reply_drop(rq);
     rq->status = status;
     rq->ctype = ctype;
     rq->rbody = body;
     rq->rlen = len;
+}
+
+/* Sets the reply to shared bytes; rq takes the reference b over. */
+static void reply_set_shared(request *rq, int status, const char *ctype, srv_body *b)
+{
+    reply_set(rq, status, ctype, NULL, 0);
+    rq->rshared = b;
+    rq->rbody = (char *)(uintptr_t)b->bytes;   /* never written through: MHD only reads it */
+    rq->rlen = b->len;
+}
+
+/* Turns rq's own body into a shared one (in place, no copy) and returns it (still rq's
+ * reference), or NULL when rq has no body or memory ran out (the body stays rq's own). */
+static srv_body *reply_share(request *rq)
+{
+    if (rq->rshared == NULL && rq->rbody != NULL)
+        rq->rshared = srv_body_adopt(rq->rbody, rq->rlen);
+    return rq->rshared;
 }
 
 static void reply_take(request *rq, api_reply *r)
@@ -318,20 +351,35 @@ static void add_header(struct MHD_Response *resp, const char *name, const char *
     MHD_add_response_header(resp, name, value);
 }
 
+/* MHD's free callback of a response made from shared bytes: drops its reference. */
+static void release_shared(void *cls)
+{
+    srv_body_release(cls);
+}
+
 /* Sends rq's reply with every header it asks for. */
 static enum MHD_Result send_reply(request *rq)
 {
     srv_server *s = rq->srv;
     char *body = rq->rbody;
+    srv_body *shared = rq->rshared;
     size_t len = rq->rlen;
     rq->rbody = NULL;
+    rq->rshared = NULL;
     struct MHD_Response *resp;
-    if (body != NULL)
+    if (shared != NULL)
+        resp = MHD_create_response_from_buffer_with_free_callback_cls(len, body, release_shared,
+                                                                      shared);
+    else if (body != NULL)
         resp = MHD_create_response_from_buffer(len, body, MHD_RESPMEM_MUST_FREE);
     else
         resp = MHD_create_response_from_buffer(0, (void *)"", MHD_RESPMEM_PERSISTENT);
     if (resp == NULL) {
-        free(body);
+        /* (MHD calls no free callback for a response it could not make) */
+        if (shared != NULL)
+            srv_body_release(shared);
+        else
+            free(body);
         return MHD_NO;
     }
     if (rq->ctype != NULL && rq->status != 304 && rq->status != 204)
@@ -554,13 +602,14 @@ static void remember_exact(srv_server *s, request *rq, const char *key)
         srv_memcache_put(s->alias, rq->exact, "", key, 64);
 }
 
-/* Puts a stored reply into the memory cache, with rq's exact bytes pointing at it. */
+/* Puts a stored reply into the memory cache (a reference to body, which may be NULL when
+ * it could not be shared: then nothing), with rq's exact bytes pointing at it. */
 static void remember_reply(srv_server *s, request *rq, const char *key, const char *ctype,
-                           const char *body, size_t len)
+                           srv_body *body)
 {
-    if (s->mem == NULL)
+    if (s->mem == NULL || body == NULL)
         return;
-    if (srv_memcache_put(s->mem, key, ctype, body, len) == 0)
+    if (srv_memcache_put_ref(s->mem, key, ctype, body) == 0)
         remember_exact(s, rq, key);
 }
 
@@ -598,14 +647,13 @@ static int answer_from_memory(srv_server *s, request *rq)
     }
     if (rq->gzip_ok)
         return 0;
-    char *body = NULL;
-    size_t len = 0;
-    if (srv_memcache_get(s->mem, key, &body, &len, rq->ctype_buf, sizeof rq->ctype_buf,
-                         srv_cache_tick()) != 1)
+    srv_body *body = NULL;
+    if (srv_memcache_get_ref(s->mem, key, &body, rq->ctype_buf, sizeof rq->ctype_buf,
+                             srv_cache_tick()) != 1)
         return 0;
     memcpy(rq->etag, etag, sizeof etag);
     rq->vary = 1;
-    reply_set(rq, 200, rq->ctype_buf, body, len);
+    reply_set_shared(rq, 200, rq->ctype_buf, body);
     rq->xcache = "hit";
     srv_metrics_cache(s->metrics, SRV_CACHE_HIT, 1);
     return 1;
@@ -628,24 +676,28 @@ static void flush_touches(srv_server *s)
     free(t);
 }
 
-/* Queues a copy of a result for the cache writer. 0, or -1 when the queue is full, stopping
- * or out of memory (the caller writes it itself). */
-static int queue_put(srv_server *s, const char *key, const char *ctype, const char *body,
-                     size_t len)
+/* Queues a reference to a result (body; NULL when it could not be shared) for the cache
+ * writer. The queue's bound counts the bytes of every result not yet in SQLite, shared or
+ * not. 0, or -1 when the queue is full, stopping or out of memory, or body is NULL (the
+ * result then goes unpersisted). */
+static int queue_put(srv_server *s, const char *key, const char *ctype, srv_body *body)
 {
+    if (body == NULL)
+        return -1;
+    size_t len = body->len;
     pthread_mutex_lock(&s->wq_lock);
     int room = !s->wq_stop && s->wq_bytes + len <= WRITE_QUEUE_BYTES;
     pthread_mutex_unlock(&s->wq_lock);
     if (!room)
-        return -1;   /* checked again below: only to spare the copy */
-    pending_put *p = malloc(sizeof *p + len);
+        return -1;   /* checked again below: only to spare the allocation */
+    pending_put *p = malloc(sizeof *p);
     if (p == NULL)
         return -1;
     p->next = NULL;
     snprintf(p->key, sizeof p->key, "%s", key);
     snprintf(p->ctype, sizeof p->ctype, "%s", ctype);
     p->len = len;
-    memcpy(p->body, body, len);
+    p->body = srv_body_ref(body);
     pthread_mutex_lock(&s->wq_lock);
     int ok = !s->wq_stop && s->wq_bytes + len <= WRITE_QUEUE_BYTES;
     if (ok) {
@@ -658,8 +710,10 @@ static int queue_put(srv_server *s, const char *key, const char *ctype, const ch
         pthread_cond_signal(&s->wq_work);
     }
     pthread_mutex_unlock(&s->wq_lock);
-    if (!ok)
+    if (!ok) {
+        srv_body_release(p->body);
         free(p);
+    }
     return ok ? 0 : -1;
 }
 
@@ -675,7 +729,7 @@ static void write_pending(srv_server *s, pending_put *list)
         size_t n = 0;
         for (; list != NULL && n < WRITE_BATCH; list = list->next)
             items[n++] = (srv_cache_item){.key = list->key, .content_type = list->ctype,
-                                          .body = list->body, .len = list->len};
+                                          .body = list->body->bytes, .len = list->len};
         srv_store *st = worker_store(s, ws);
         int evicted = 0;
         int rc = st != NULL ? srv_cache_put_many(st, items, n, s->cfg->cache_max_bytes,
@@ -695,6 +749,7 @@ static void write_pending(srv_server *s, pending_put *list)
         }
         while (first != list) {
             pending_put *next = first->next;
+            srv_body_release(first->body);
             free(first);
             first = next;
         }
@@ -828,9 +883,10 @@ static void run_analysis(srv_task *task, int worker)
     if (st != NULL && rq->cache == SRV_CACHE_USE) {
         char *body = NULL, *ctype = NULL;
         size_t len = 0;
-        if (s->mem != NULL && srv_memcache_get(s->mem, key, &body, &len, rq->ctype_buf,
-                                               sizeof rq->ctype_buf, srv_cache_tick()) == 1) {
-            reply_set(rq, 200, rq->ctype_buf, body, len);
+        srv_body *shared = NULL;
+        if (s->mem != NULL && srv_memcache_get_ref(s->mem, key, &shared, rq->ctype_buf,
+                                                   sizeof rq->ctype_buf, srv_cache_tick()) == 1) {
+            reply_set_shared(rq, 200, rq->ctype_buf, shared);
             rq->xcache = "hit";
             srv_metrics_cache(s->metrics, SRV_CACHE_HIT, 1);
             remember_exact(s, rq, key);
@@ -844,8 +900,8 @@ static void run_analysis(srv_task *task, int worker)
             /* the content type stored with the bytes, so a hit answers as the miss did */
             snprintf(rq->ctype_buf, sizeof rq->ctype_buf, "%s", ctype);
             free(ctype);
-            remember_reply(s, rq, key, rq->ctype_buf, body, len);
             reply_set(rq, 200, rq->ctype_buf, body, len);
+            remember_reply(s, rq, key, rq->ctype_buf, reply_share(rq));
             rq->xcache = "hit";
             srv_metrics_cache(s->metrics, SRV_CACHE_HIT, 1);
             goto compress;
@@ -889,9 +945,11 @@ static void run_analysis(srv_task *task, int worker)
      * bypass. */
     if (st != NULL && s->writer_started && s->mem != NULL &&
         (uint64_t)rq->rlen <= s->cfg->cache_max_bytes && !db_degraded(s, NULL, 0)) {
-        if (queue_put(s, key, ctype, rq->rbody, rq->rlen) != 0)
+        /* the reply, the memory cache and the writer's queue share the one result */
+        srv_body *shared = reply_share(rq);
+        if (queue_put(s, key, ctype, shared) != 0)
             srv_metrics_cache(s->metrics, SRV_CACHE_PERSIST_SKIPPED, 1);
-        remember_reply(s, rq, key, ctype, rq->rbody, rq->rlen);
+        remember_reply(s, rq, key, ctype, shared);
         rq->xcache = "miss";
         srv_metrics_cache(s->metrics, SRV_CACHE_MISS, 1);
     } else if (st != NULL) {
@@ -906,7 +964,7 @@ static void run_analysis(srv_task *task, int worker)
             db_note(s, 1, NULL, NULL);
             if (rc == 0) {
                 keys_stored(s, key);
-                remember_reply(s, rq, key, ctype, rq->rbody, rq->rlen);
+                remember_reply(s, rq, key, ctype, reply_share(rq));
                 srv_metrics_cache(s->metrics, SRV_CACHE_PERSISTED, 1);
             }
             rq->xcache = "miss";
@@ -1762,7 +1820,7 @@ static void on_completed(void *cls, struct MHD_Connection *mc, void **con_cls,
     srv_log_access(rq->method, rq->path, status, rq->responded ? rq->rlen : 0, secs * 1000.0,
                    rq->xcache);
     free(rq->body);
-    free(rq->rbody);
+    reply_drop(rq);
     free(rq->if_none_match);
     free(rq);
     atomic_fetch_sub(&s->inflight, 1);
