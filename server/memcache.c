@@ -14,6 +14,7 @@
 typedef struct entry entry;
 struct entry {
     entry *hnext;            /* hash chain */
+    entry **hpprev;          /* the link pointing at this entry: unlinking walks no chain */
     entry *prev, *next;      /* LRU list: head is the most recently used */
     uint64_t hash;           /* hash_key of key: compared before the key, reused to unlink */
     srv_body *body;          /* the cache's reference */
@@ -158,15 +159,24 @@ static entry **slot_of(shard *sh, const char *key, size_t klen, uint64_t h)
     return p;
 }
 
-/* The link that points at e, found by its stored hash and its address (no key compare). */
-static entry **slot_of_entry(shard *sh, const entry *e)
+/* Puts e first in the chain that starts at *head. */
+static void chain_push(entry **head, entry *e)
 {
-    entry **p = &sh->buckets[e->hash & (sh->nbuckets - 1)];
-    while (*p != e) {
-        assert(*p != NULL);
-        p = &(*p)->hnext;
-    }
-    return p;
+    e->hnext = *head;
+    e->hpprev = head;
+    if (*head != NULL)
+        (*head)->hpprev = &e->hnext;
+    *head = e;
+}
+
+static void chain_unlink(entry *e)
+{
+    assert(*e->hpprev == e);
+    *e->hpprev = e->hnext;
+    if (e->hnext != NULL)
+        e->hnext->hpprev = e->hpprev;
+    e->hnext = NULL;
+    e->hpprev = NULL;
 }
 
 static void lru_unlink(shard *sh, entry *e)
@@ -203,11 +213,10 @@ static void keep_touch(shard *sh, const entry *e)
     t->tick = e->tick;
 }
 
-/* Unlinks e from its chain (at *slot) and the LRU list and frees it. */
-static void remove_entry(shard *sh, entry **slot, entry *e)
+/* Unlinks e from its chain and the LRU list and frees it. */
+static void remove_entry(shard *sh, entry *e)
 {
-    assert(*slot == e);
-    *slot = e->hnext;
+    chain_unlink(e);
     lru_unlink(sh, e);
     sh->bytes -= e->charge;
     sh->entries--;
@@ -227,9 +236,7 @@ static void maybe_grow(shard *sh)
         entry *e = sh->buckets[i];
         while (e != NULL) {
             entry *next = e->hnext;
-            size_t j = e->hash & (n - 1);
-            e->hnext = b[j];
-            b[j] = e;
+            chain_push(&b[e->hash & (n - 1)], e);
             e = next;
         }
     }
@@ -317,29 +324,27 @@ static int put_entry(shard *sh, const char *key, size_t klen, uint64_t h, entry 
 {
     int rc = 0;
     pthread_mutex_lock(&sh->lock);
-    entry **slot = slot_of(sh, key, klen, h);
-    if (*slot != NULL) {
+    entry *old = *slot_of(sh, key, klen, h);
+    if (old != NULL) {
         if (n != NULL) {
-            n->touched = (*slot)->touched;
-            n->tick = (*slot)->tick;
+            n->touched = old->touched;
+            n->tick = old->tick;
         } else {
-            keep_touch(sh, *slot);
+            keep_touch(sh, old);
         }
-        remove_entry(sh, slot, *slot);
+        remove_entry(sh, old);
     }
     if (n == NULL) {
         rc = 1;
         goto unlock;
     }
     while (sh->bytes + n->charge > sh->max_bytes && sh->tail != NULL) {
-        entry *old = sh->tail;
+        old = sh->tail;
         keep_touch(sh, old);
-        remove_entry(sh, slot_of_entry(sh, old), old);
+        remove_entry(sh, old);
     }
     /* key is in the table no more: the new entry goes first in its chain */
-    slot = &sh->buckets[h & (sh->nbuckets - 1)];
-    n->hnext = *slot;
-    *slot = n;
+    chain_push(&sh->buckets[h & (sh->nbuckets - 1)], n);
     lru_push_front(sh, n);
     sh->bytes += n->charge;
     sh->entries++;
