@@ -13,10 +13,12 @@
 
 typedef struct entry entry;
 struct entry {
+    /* hnext and hash first: a chain walk reads one 16-byte block per entry, never two cache
+     * lines (malloc aligns to 16) */
     entry *hnext;            /* hash chain */
+    uint64_t hash;           /* hash_key of key: compared before the key, reused on growth */
     entry **hpprev;          /* the link pointing at this entry: unlinking walks no chain */
     entry *prev, *next;      /* LRU list: head is the most recently used */
-    uint64_t hash;           /* hash_key of key: compared before the key, reused to unlink */
     srv_body *body;          /* the cache's reference */
     char *ctype;             /* in the entry's allocation, after it */
     size_t charge;
@@ -223,10 +225,11 @@ static void remove_entry(shard *sh, entry *e)
     entry_free(e);
 }
 
-/* Doubles the table when the chains grow past two entries on average (best effort). */
+/* Doubles the table when the chains grow past one entry on average (best effort): a lookup
+ * that misses (every new request, in both caches) walks a whole chain of cold entries. */
 static void maybe_grow(shard *sh)
 {
-    if (sh->entries <= 2 * sh->nbuckets)
+    if (sh->entries <= sh->nbuckets)
         return;
     size_t n = sh->nbuckets * 2;
     entry **b = calloc(n, sizeof *b);
