@@ -3,9 +3,9 @@
  * Keys are strings of at most 64 characters (the server's are SHA-256 hex digests: api_call_key
  * and the exact-request digest); values are a content type and the exact body bytes, held as
  * a shared srv_body (server/body.h) so that a hit can hand the bytes out without a copy and a
- * put can keep a body the caller already has. Sharded by key: each shard has its own mutex, hash table and LRU list and holds
- * at most max_bytes / nshards bytes, where an entry is charged its body, its content type and
- * SRV_MEMCACHE_OVERHEAD bytes of bookkeeping. A put evicts the shard's least recently used
+ * put can keep a body the caller already has. Sharded by key: each shard has its own mutex,
+ * hash table and LRU list and holds at most max_bytes / nshards bytes, where an entry is
+ * charged its body, its content type and SRV_MEMCACHE_OVERHEAD bytes of bookkeeping. A put evicts the shard's least recently used
  * entries until the new one fits.
  *
  * Recency for SQLite: a get given a nonzero tick stores it in the entry and marks the entry
