@@ -248,14 +248,10 @@ static void maybe_grow(shard *sh)
     sh->nbuckets = n;
 }
 
-/* Under the shard's lock: the entry of key, made the most recently used and touched with
- * tick (when nonzero), its content type copied into ctype; NULL on a miss. */
-static entry *lookup(shard *sh, const char *key, size_t klen, uint64_t h, char *ctype,
-                     size_t ctypesz, int64_t tick)
+/* Under the shard's lock, for a hit on e: copies its content type into ctype, makes it the
+ * most recently used and touches it with tick (when nonzero). */
+static void hit(shard *sh, entry *e, char *ctype, size_t ctypesz, int64_t tick)
 {
-    entry *e = *slot_of(sh, key, klen, h);
-    if (e == NULL)
-        return NULL;
     size_t cl = strlen(e->ctype);
     if (cl >= ctypesz)
         cl = ctypesz - 1;
@@ -269,7 +265,6 @@ static entry *lookup(shard *sh, const char *key, size_t klen, uint64_t h, char *
         e->tick = tick;
         e->touched = 1;
     }
-    return e;
 }
 
 int srv_memcache_get(srv_memcache *mc, const char *key, char **body, size_t *len, char *ctype,
@@ -294,7 +289,7 @@ int srv_memcache_get(srv_memcache *mc, const char *key, char **body, size_t *len
         goto unlock;
     }
     memcpy(b, e->body->bytes, n + 1);
-    lookup(sh, key, klen, h, ctype, ctypesz, tick);
+    hit(sh, e, ctype, ctypesz, tick);
     *body = b;
     *len = n;
     rc = 1;
@@ -313,9 +308,11 @@ int srv_memcache_get_ref(srv_memcache *mc, const char *key, srv_body **body, cha
     uint64_t h = hash_key(mc->seed, key, klen);
     shard *sh = shard_of(mc, h);
     pthread_mutex_lock(&sh->lock);
-    entry *e = lookup(sh, key, klen, h, ctype, ctypesz, tick);
-    if (e != NULL)
+    entry *e = *slot_of(sh, key, klen, h);
+    if (e != NULL) {
+        hit(sh, e, ctype, ctypesz, tick);
         *body = srv_body_ref(e->body);
+    }
     pthread_mutex_unlock(&sh->lock);
     return e != NULL;
 }
