@@ -151,28 +151,19 @@ static void slow_shortest(double v, uint64_t *s, int *k)
     abort();
 }
 
-/* Shortest decimal s 10^k of the positive finite double with significand c and unit
- * exponent q (value c 2^q). Returns 0, or -1 when the fast path could not decide. */
-static int shortest(uint64_t c, int q, int lower_closer, uint64_t *out_s, int *out_k)
+/* dec10: a decimal s 10^k, returned by value so that it stays in registers. */
+typedef struct dec10 {
+    uint64_t s;
+    int k;
+} dec10;
+
+/* Schubfach's choice among the candidates, given the round-to-odd scaled bounds and value
+ * vbl, vb, vbr (see the file comment). */
+static inline __attribute__((always_inline)) dec10 choose(uint64_t vbl, uint64_t vb,
+                                                            uint64_t vbr, int even, int k)
 {
-    int even = (c & 1) == 0;
-    uint64_t cbl = 4 * c - 2 + (uint64_t)lower_closer;
-    uint64_t cb = 4 * c;
-    uint64_t cbr = 4 * c + 2;
-    int k = lower_closer ? floor_log10_three_quarters_pow2(q) : floor_log10_pow2(q);
-    int h = q + floor_log2_pow10(-k) + 1;
-    assert(1 <= h && h <= 4);
-    assert(-k >= POW10_MIN && -k <= POW10_MAX);
-    const uint64_t *g = POW10_G[-k - POW10_MIN];
-    int undecided = 0;
-    uint64_t vbl = round_to_odd(g, cbl, h, q, k, &undecided);
-    uint64_t vb = round_to_odd(g, cb, h, q, k, &undecided);
-    uint64_t vbr = round_to_odd(g, cbr, h, q, k, &undecided);
-    if (undecided)
-        return -1;
     uint64_t lower = vbl + (uint64_t)!even;
     uint64_t upper = vbr - (uint64_t)!even;
-
     /* Both candidates are computed and one is picked without branches: which one applies
      * is close to random for data such as noise, and a mispredicted branch costs more. */
     uint64_t s = vb >> 2;
@@ -183,15 +174,71 @@ static int shortest(uint64_t c, int q, int lower_closer, uint64_t *out_s, int *o
     int up_in = lower <= sp40, wp_in = sp40 + 40 <= upper;
     int use_p = (s >= 10) & (up_in != wp_in);
     /* else the multiples s and s + 1 of 10^k: the only one in R, or the closer to v (ties
-     * to even) */
+     * to even); as arithmetic, for the same reason */
     uint64_t s4 = 4 * s;
     int u_in = lower <= s4, w_in = s4 + 4 <= upper;
     uint64_t mid = s4 + 2;
     int up = (vb > mid) | ((vb == mid) & (int)(s & 1));
-    uint64_t r0 = s + (uint64_t)(u_in != w_in ? w_in : up);
-    *out_s = use_p ? sp + (uint64_t)wp_in : r0;
-    *out_k = k + use_p;
-    return 0;
+    int one_in = u_in ^ w_in;
+    uint64_t r0 = s + (uint64_t)((one_in & w_in) | ((one_in ^ 1) & up));
+    dec10 d = {use_p ? sp + (uint64_t)wp_in : r0, k + use_p};
+    return d;
+}
+
+/* Shortest decimal of the positive finite double v = c 2^q, the general way: both
+ * neighbour distances (lower_closer at a power of two), round_to_odd with its exact
+ * near-integer test, and the slow search when that cannot decide. Out of line: the inline
+ * shortest below hands it only powers of two and products with a tiny fraction. */
+static __attribute__((noinline)) dec10 shortest_general(uint64_t c, int q, int lower_closer,
+                                                         double v)
+{
+    int k = lower_closer ? floor_log10_three_quarters_pow2(q) : floor_log10_pow2(q);
+    int h = q + floor_log2_pow10(-k) + 1;
+    assert(1 <= h && h <= 4);
+    assert(-k >= POW10_MIN && -k <= POW10_MAX);
+    const uint64_t *g = POW10_G[-k - POW10_MIN];
+    int undecided = 0;
+    uint64_t vbl = round_to_odd(g, 4 * c - 2 + (uint64_t)lower_closer, h, q, k, &undecided);
+    uint64_t vb = round_to_odd(g, 4 * c, h, q, k, &undecided);
+    uint64_t vbr = round_to_odd(g, 4 * c + 2, h, q, k, &undecided);
+    if (undecided) {
+        dec10 d;
+        slow_shortest(v, &d.s, &d.k);
+        return d;
+    }
+    return choose(vbl, vb, vbr, (c & 1) == 0, k);
+}
+
+/* Shortest decimal of the positive finite double v = c 2^q when v is not a power of two
+ * (equal neighbour distances). The three scaled values (4c - 2, 4c, 4c + 2) 2^h g / 2^128
+ * are one product P = 4c 2^h g and P -/+ D with D = 2^(h+1) g, 192-bit sums; the top word
+ * is the integer part and the middle one the fraction's top 64 bits. Those are exactly the
+ * words round_to_odd takes from its own products; when each fraction is at least 2^-64 the
+ * round to odd is the integer part | 1, else shortest_general decides. */
+static inline __attribute__((always_inline)) dec10 shortest(uint64_t c, int q, double v)
+{
+    int k = floor_log10_pow2(q);
+    int h = q + floor_log2_pow10(-k) + 1; /* 1..4, the generator's range check */
+    const uint64_t *g = POW10_G[-k - POW10_MIN];
+    uint64_t g0 = g[0], g1 = g[1];
+    uint64_t cb = c << (h + 2);
+    u128 lo = (u128)g1 * cb, hi = (u128)g0 * cb;
+    /* P = p2:p1:p0 */
+    u128 p10 = (u128)(uint64_t)hi << 64 | (uint64_t)lo;
+    p10 += (u128)(uint64_t)(lo >> 64) << 64;
+    uint64_t p2 = (uint64_t)(hi >> 64) + ((uint64_t)(p10 >> 64) < (uint64_t)hi);
+    /* D = d2:d10, h + 1 <= 5 bits above g */
+    int sh = h + 1;
+    u128 d10 = ((u128)g0 << 64 | g1) << sh;
+    uint64_t d2 = g0 >> (64 - sh);
+    u128 r10 = p10 + d10;
+    uint64_t vbr = p2 + d2 + (r10 < p10);
+    u128 l10 = p10 - d10;
+    uint64_t vbl = p2 - d2 - (l10 > p10);
+    uint64_t fl = (uint64_t)(l10 >> 64), fb = (uint64_t)(p10 >> 64), fr = (uint64_t)(r10 >> 64);
+    if (__builtin_expect((fl == 0) | (fb == 0) | (fr == 0), 0))
+        return shortest_general(c, q, 0, v);
+    return choose(vbl | 1, p2 | 1, vbr | 1, (c & 1) == 0, k);
 }
 
 /* The exact powers of ten as doubles (10^22 is the last one). */
@@ -200,36 +247,31 @@ static const double EXACT_POW10[23] = {
     1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
 };
 
-/* The short-decimal shortcut of the file comment for v > 0 with biased exponent bexp.
- * Returns 1 with v = *s 10^*k (*s < 2 10^8, trailing zeros not yet removed), or 0 when v is
- * not such a decimal. */
-static int short_decimal(double v, int bexp, uint64_t *s, int *k)
+/* The short-decimal shortcut of the file comment for v > 0 with biased exponent bexp:
+ * v = s 10^k (s < 2 10^8, trailing zeros not yet removed), or s = 0 when v is not such a
+ * decimal. */
+static inline __attribute__((always_inline)) dec10 short_decimal(double v, int bexp)
 {
+    dec10 none = {0, 0};
     int e2 = bexp - 1023; /* 2^e2 <= v < 2^(e2+1) */
     /* J = 7 - floor(log10 2^e2) must be in 0..22 */
     if (e2 < -49 || e2 > 26)
-        return 0;
+        return none;
     int j = 7 - floor_log10_pow2(e2);
     assert(j >= 0 && j <= 22);
     double scale = EXACT_POW10[j];
     double p = v * scale; /* in [10^7, 2 10^8) up to rounding */
     int64_t y = (int64_t)(p + 0.5);
     if ((double)y / scale != v)
-        return 0;
-    *s = (uint64_t)y;
-    *k = -j;
-    return 1;
+        return none;
+    dec10 d = {(uint64_t)y, -j};
+    return d;
 }
-
-static const char DIGIT_PAIRS[201] =
-    "00010203040506070809101112131415161718192021222324252627282930313233343536373839"
-    "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
-    "8081828384858687888990919293949596979899";
 
 #define ASCII_ZEROS UINT64_C(0x3030303030303030)
 
 /* Stores the eight characters of w (the first in the lowest byte) at dst. */
-static void store8(char *dst, uint64_t w)
+static inline __attribute__((always_inline)) void store8(char *dst, uint64_t w)
 {
 #if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_BIG_ENDIAN__
     w = __builtin_bswap64(w);
@@ -252,7 +294,7 @@ static const uint64_t POW10_U64[18] = {
  * bytes; the quotients come from multiply-shift (10486 / 2^20 is exact for / 100 below
  * 43699, 103 / 2^10 for / 10 below 179) and no lane carries into its neighbour
  * (9999 * 10486 < 2^27, 99 * 103 < 2^14). */
-static uint64_t digit_block(uint32_t x)
+static inline __attribute__((always_inline)) uint64_t digit_block(uint32_t x)
 {
     assert(x < 100000000u);
     uint64_t v = (uint64_t)(x / 10000) | ((uint64_t)(x % 10000) << 32);
@@ -264,7 +306,7 @@ static uint64_t digit_block(uint32_t x)
 }
 
 /* Number of decimal digits of 1 <= s < 10^17. */
-static int decimal_length(uint64_t s)
+static inline __attribute__((always_inline)) int decimal_length(uint64_t s)
 {
     assert(s >= 1 && s < POW10_U64[17]);
     /* s has bits bits, so floor(log10 s) is t - 1 or t for t = floor(bits log10 2), which
@@ -275,121 +317,171 @@ static int decimal_length(uint64_t s)
 }
 
 #ifdef NUMFMT_SSE2
-/* Writes the eight digits of a and then the eight of b (a, b < 10^8, leading zeros
- * included) as 16 characters at out; returns how many of them are trailing zeros (16 when
- * all are). SSE2 is part of every x86-64, so this is what runs there. The four 4-digit
- * halves x go into 16-bit lanes four times each; lanes then hold x / 1000, x / 100, x / 10
- * and x, each as two multiply-high steps on 4x (< 2^16): 4x 8389 / 2^16 / 2^9,
- * 4x 5243 / 2^16 / 2^5, 4x 52429 / 2^16 / 2^5 and 4x 32768 / 2^16 / 2^1 (exact for
- * x <= 9999; the test suite compares this code with the portable one). Each digit is its
- * lane less ten times the lane before. */
-static int write_16_digits(uint32_t a, uint32_t b, char *out)
+/* Sixteen digit characters, the first in the lowest byte: an SSE2 register (SSE2 is part
+ * of every x86-64, so this is what runs there), or with LTI_NUMFMT_PORTABLE a 128-bit
+ * integer. */
+typedef __m128i digits16;
+
+/* The eight digits of a and then the eight of b (a, b < 10^8, leading zeros included) as
+ * characters; *n1 is one more than the index of the last nonzero digit, plus one (1 when
+ * all are zero): with a leading digit before them, the significant digit count. Each step
+ * splits every lane in two at once, as digit_block does: x / 10^4 and x % 10^4 into 32-bit
+ * lanes, then / 100 into 16-bit lanes and / 10 into bytes, the quotients by multiply-high
+ * (x 0xd1b71759 / 2^45 is x / 10^4 below 2^32, x 5243 / 2^19 is x / 100 below 43699,
+ * x 6554 / 2^16 is x / 10 below 16389; the test suite compares this code with the
+ * portable one over every class of value). */
+static inline __attribute__((always_inline)) digits16 make_digits16(uint32_t a, uint32_t b,
+                                                                    int *n1)
 {
-    __m128i v = _mm_set_epi64x((long long)b, (long long)a);
-    /* x / 10^4 and x % 10^4 of both: [a_hi, a_lo, b_hi, b_lo] in 32-bit lanes */
-    __m128i hi = _mm_srli_epi64(_mm_mul_epu32(v, _mm_set1_epi64x(0xd1b71759)), 45);
-    __m128i lo = _mm_sub_epi64(v, _mm_mul_epu32(hi, _mm_set1_epi64x(10000)));
-    __m128i halves = _mm_or_si128(hi, _mm_slli_epi64(lo, 32));
-    __m128i h16 = _mm_packs_epi32(halves, halves);
-    __m128i pairs = _mm_unpacklo_epi16(h16, h16);
-    __m128i xa = _mm_slli_epi16(_mm_unpacklo_epi32(pairs, pairs), 2);
-    __m128i xb = _mm_slli_epi16(_mm_unpackhi_epi32(pairs, pairs), 2);
-    const __m128i mul = _mm_setr_epi16(8389, 5243, (short)52429, (short)32768, 8389, 5243,
-                                       (short)52429, (short)32768);
-    const __m128i shift = _mm_setr_epi16(128, 2048, 2048, (short)32768, 128, 2048, 2048,
-                                         (short)32768);
-    __m128i qa = _mm_mulhi_epu16(_mm_mulhi_epu16(xa, mul), shift);
-    __m128i qb = _mm_mulhi_epu16(_mm_mulhi_epu16(xb, mul), shift);
-    const __m128i ten = _mm_set1_epi16(10);
-    __m128i da = _mm_sub_epi16(qa, _mm_mullo_epi16(_mm_slli_epi64(qa, 16), ten));
-    __m128i db = _mm_sub_epi16(qb, _mm_mullo_epi16(_mm_slli_epi64(qb, 16), ten));
-    __m128i digits = _mm_packus_epi16(da, db);
-    _mm_storeu_si128((__m128i *)(void *)out, _mm_add_epi8(digits, _mm_set1_epi8('0')));
-    unsigned zero = (unsigned)_mm_movemask_epi8(_mm_cmpeq_epi8(digits, _mm_setzero_si128()));
-    /* the leading zeros of the nonzero digits' mask, shifted to the top; 16 when none */
-    return __builtin_clz(((~zero & 0xffffu) << 16) | 0x8000u);
+    /* the first split in general registers, where it is quicker */
+    uint32_t ah = a / 10000, bh = b / 10000;
+    uint64_t a4 = ah | (uint64_t)(a - ah * 10000) << 32;
+    uint64_t b4 = bh | (uint64_t)(b - bh * 10000) << 32;
+    __m128i x = _mm_set_epi64x((long long)b4, (long long)a4); /* 32-bit lanes below 10^4 */
+    __m128i q = _mm_srli_epi16(_mm_mulhi_epu16(x, _mm_set1_epi32(5243)), 3);
+    __m128i r = _mm_sub_epi16(x, _mm_mullo_epi16(q, _mm_set1_epi32(100)));
+    x = _mm_or_si128(q, _mm_slli_epi32(r, 16)); /* 16-bit lanes below 100 */
+    q = _mm_mulhi_epu16(x, _mm_set1_epi16(6554));
+    r = _mm_sub_epi16(x, _mm_mullo_epi16(q, _mm_set1_epi16(10)));
+    x = _mm_or_si128(q, _mm_slli_epi16(r, 8)); /* the digits, one a byte */
+    unsigned zero = (unsigned)_mm_movemask_epi8(_mm_cmpeq_epi8(x, _mm_setzero_si128()));
+    /* the nonzero digits' mask, shifted up one over a marker bit */
+    *n1 = 32 - __builtin_clz(((zero ^ 0xffffu) << 1) | 1u);
+    return _mm_add_epi8(x, _mm_set1_epi8('0'));
+}
+
+/* Stores the 16 characters of d at dst. */
+static inline __attribute__((always_inline)) void store_digits16(char *dst, digits16 d)
+{
+    _mm_storeu_si128((__m128i *)(void *)dst, d);
+}
+
+/* GAP_KEEP[i]: bytes 0..i-1 set. */
+static const union {
+    uint8_t b[16][16];
+    __m128i v[16];
+} GAP_KEEP = {{
+    {0}, {255}, {255, 255}, {255, 255, 255}, {255, 255, 255, 255},
+    {255, 255, 255, 255, 255}, {255, 255, 255, 255, 255, 255},
+    {255, 255, 255, 255, 255, 255, 255}, {255, 255, 255, 255, 255, 255, 255, 255},
+    {255, 255, 255, 255, 255, 255, 255, 255, 255},
+    {255, 255, 255, 255, 255, 255, 255, 255, 255, 255},
+    {255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255},
+    {255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255},
+    {255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255},
+    {255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255},
+    {255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255},
+}};
+
+/* d with its bytes from i on (0 <= i <= 15) moved up one place, the last one dropped:
+ * room for a character at byte i (which keeps d[i - 1], or d[0] when i is 0). */
+static inline __attribute__((always_inline)) digits16 open_gap(digits16 d, int i)
+{
+    assert(i >= 0 && i <= 15);
+    __m128i keep = GAP_KEEP.v[i];
+    return _mm_or_si128(_mm_and_si128(keep, d), _mm_andnot_si128(keep, _mm_slli_si128(d, 1)));
 }
 #else
-/* Writes the eight digits of a and then the eight of b (a, b < 10^8, leading zeros
- * included) as 16 characters at out; returns how many of them are trailing zeros (16 when
- * all are). */
-static int write_16_digits(uint32_t a, uint32_t b, char *out)
+typedef u128 digits16;
+
+static inline digits16 make_digits16(uint32_t a, uint32_t b, int *n1)
 {
     uint64_t da = digit_block(a), db = digit_block(b);
-    store8(out, da | ASCII_ZEROS);
-    store8(out + 8, db | ASCII_ZEROS);
     /* a block's last digit is its high byte */
-    return db != 0 ? __builtin_clzll(db) / 8 : da != 0 ? 8 + __builtin_clzll(da) / 8 : 16;
+    *n1 = db != 0 ? 17 - __builtin_clzll(db) / 8 : da != 0 ? 9 - __builtin_clzll(da) / 8 : 1;
+    return (u128)(da | ASCII_ZEROS) | (u128)(db | ASCII_ZEROS) << 64;
+}
+
+static inline void store_digits16(char *dst, digits16 d)
+{
+    store8(dst, (uint64_t)d);
+    store8(dst + 8, (uint64_t)(d >> 64));
+}
+
+static inline digits16 open_gap(digits16 d, int i)
+{
+    assert(i >= 0 && i <= 15);
+    u128 keep = ((u128)1 << (8 * i)) - 1;
+    return (d & keep) | ((d << 8) & ~keep);
 }
 #endif
 
-/* Lays out s 10^k (1 <= s < 10^17) as Number::toString (ECMA-262 6.1.6.1.20) does, with a
- * minus sign when negative. Writes at most 32 bytes into out; returns the length of the
- * NUL-terminated text. */
-static size_t format_decimal(uint64_t s, int k, int negative, char *out)
+/* "e+N" / "e-N" for |N| = ae <= 999 as characters, the first in the lowest byte, and its
+ * length in *len (3 to 5). */
+static inline __attribute__((always_inline)) uint64_t exponent_text(int e, int *len)
 {
-    /* f: the 17 digits of s with leading zeros, then '0' up to 48 bytes */
-    char f[48];
-    memset(f, '0', sizeof f);
-    uint64_t hi = s / 100000000;
-    uint32_t top = (uint32_t)(hi / 100000000);
-    assert(top <= 9);
-    f[0] = (char)('0' + top);
-    int tz = write_16_digits((uint32_t)(hi - (uint64_t)top * 100000000),
-                             (uint32_t)(s - hi * 100000000), f + 1);
-    int len = decimal_length(s);
-    assert(tz < len);
-    int n = len - tz;             /* significant digits d[0..n) */
-    int point = len + k;          /* the value is 0.d 10^point */
-    const char *d = f + 17 - len; /* then '0' to f + 48, at least 31 bytes past d + n */
+    unsigned ae = (unsigned)(e < 0 ? -e : e);
+    assert(ae <= 999);
+    unsigned h = ae / 100, t = ae / 10 % 10, u = ae % 10;
+    int nd = 1 + (ae >= 10) + (ae >= 100);
+    /* the three digits h t u, then the leading zeros shifted out */
+    uint64_t dig = ((uint64_t)h | (uint64_t)t << 8 | (uint64_t)u << 16) + UINT64_C(0x303030);
+    dig >>= 8 * (3 - nd);
+    *len = 2 + nd;
+    return (uint64_t)'e' | (uint64_t)(e < 0 ? '-' : '+') << 8 | dig << 16;
+}
+
+/* Lays out s 10^k (1 <= s < 10^17) as Number::toString (ECMA-262 6.1.6.1.20) does, with a
+ * minus sign when negative, and returns the length of the NUL-terminated text. The digits
+ * are made left-aligned, m = s 10^(17 - len) with 10^16 <= m < 10^17: the first digit and
+ * 16 more, those past the significant ones being '0', so the layouts below take them
+ * from registers at fixed offsets and only store. Every store ends by out + 27. */
+static inline __attribute__((always_inline)) size_t format_decimal(uint64_t s, int k, int negative, char *out)
+{
+    /* the common 16 or 17 digits without a table lookup on the digits' path */
+    int len;
+    uint64_t m;
+    int ge17 = s >= POW10_U64[16];
+    if (__builtin_expect(s >= POW10_U64[15], 1)) {
+        len = 16 + ge17;
+        m = ge17 ? s : s * 10;
+    } else {
+        len = decimal_length(s);
+        m = s * POW10_U64[17 - len];
+    }
+    /* m = first 10^16 + a 10^8 + b, the two divisions side by side */
+    uint64_t hi = m / 100000000;
+    uint32_t b = (uint32_t)(m - hi * 100000000);
+    uint32_t first = (uint32_t)hi / 100000000;
+    uint32_t a = (uint32_t)hi - first * 100000000;
+    int n; /* significant digits: the first and d[0..n - 1) */
+    digits16 d = make_digits16(a, b, &n);
+    int point = len + k; /* the value is 0.ddd 10^point */
+    char c0 = (char)('0' + first);
 
     char *p = out + negative;
     size_t total;
     out[0] = '-'; /* overwritten by the digits when not negative */
     if (n <= point && point <= 21) {
-        /* the digits, then zeros to the point */
-        memcpy(p, d, 24); /* ends by out + 25 */
+        /* the 17 digits, then zeros to the point */
+        p[0] = c0;
+        store_digits16(p + 1, d);
+        store8(p + 17, ASCII_ZEROS); /* ends by out + 26 */
         total = (size_t)point;
     } else if (0 < point && point <= 21) {
-        /* d[0..point) "." d[point..n), where point < n <= 17 */
-        memcpy(p, d, 16);
+        /* the first point digits "." the rest, point < n <= 17: d[0..point - 1), the point,
+         * then d[point - 1..16); the gap drops d[15], stored first one place further */
+        p[0] = c0;
+        store_digits16(p + 2, d); /* ends by out + 19 */
+        store_digits16(p + 1, open_gap(d, point - 1));
         p[point] = '.';
-        if (point <= 8)
-            memcpy(p + point + 1, d + point, 16); /* ends by out + 26 */
-        else
-            memcpy(p + point + 1, d + point, 8); /* n - point <= 8; ends by out + 26 */
         total = (size_t)n + 1;
     } else if (-6 < point && point <= 0) {
         /* "0.", -point zeros, the digits */
         memcpy(p, "0.000000", 8);
-        memcpy(p + 2 - point, d, 24); /* ends by out + 1 + 7 + 24 */
+        p[2 - point] = c0;
+        store_digits16(p + 3 - point, d); /* ends by out + 1 + 3 + 5 + 16 */
         total = (size_t)(2 - point + n);
     } else {
-        /* d[0] ["." d[1..n)] "e" sign exponent: at most 1 + 18 + 2 + 3 bytes */
-        int e = point - 1;
-        unsigned ae = (unsigned)(e < 0 ? -e : e);
-        char *q = p + 1;
-        p[0] = d[0];
-        if (n > 1) {
-            p[1] = '.';
-            memcpy(p + 2, d + 1, 16); /* ends by out + 19 */
-            q = p + n + 1;
-        }
-        q[0] = 'e';
-        q[1] = e < 0 ? '-' : '+';
-        assert(ae <= 324);
-        if (ae >= 100) {
-            q[2] = (char)('0' + ae / 100);
-            memcpy(q + 3, DIGIT_PAIRS + 2 * (ae % 100), 2);
-            q += 5;
-        } else if (ae >= 10) {
-            memcpy(q + 2, DIGIT_PAIRS + 2 * ae, 2);
-            q += 4;
-        } else {
-            q[2] = (char)('0' + ae);
-            q += 3;
-        }
-        total = (size_t)(q - p);
+        /* the first digit ["." the rest] "e" sign exponent: at most 1 + 17 + 5 bytes */
+        int elen;
+        uint64_t et = exponent_text(point - 1, &elen);
+        p[0] = c0;
+        p[1] = '.';
+        store_digits16(p + 2, d); /* ends by out + 19 */
+        int body = n > 1 ? n + 1 : 1;
+        store8(p + body, et); /* ends by out + 1 + 18 + 8 */
+        total = (size_t)(body + elen);
     }
     total += (size_t)negative;
     assert(total < API_FMT_DOUBLE_MAX);
@@ -397,9 +489,16 @@ static size_t format_decimal(uint64_t s, int k, int negative, char *out)
     return total;
 }
 
+/* format_decimal out of line, for format_small's rare exponent layout. */
+static __attribute__((noinline)) size_t format_exponent(uint64_t s, int k, int negative,
+                                                        char *out)
+{
+    return format_decimal(s, k, negative, out);
+}
+
 /* format_decimal for s < 10^8 (integers, short decimals): the digits stay in one register
  * word, so every store comes straight from registers. */
-static size_t format_small(uint64_t s, int k, int negative, char *out)
+static inline __attribute__((always_inline)) size_t format_small(uint64_t s, int k, int negative, char *out)
 {
     assert(s >= 1 && s < 100000000);
     int len = decimal_length(s);
@@ -428,87 +527,133 @@ static size_t format_small(uint64_t s, int k, int negative, char *out)
         store8(p + 2 - point, d); /* ends by out + 16 */
         total = (size_t)(2 - point + n);
     } else {
-        return format_decimal(s, k, negative, out);
+        return format_exponent(s, k, negative, out);
     }
     total += (size_t)negative;
     out[total] = '\0';
     return total;
 }
 
-/* api_fmt_double, with the short-decimal shortcut tried only when try_short is set (the
- * result is the same either way). */
-static inline __attribute__((always_inline)) size_t fmt_double(double x, char *out,
-                                                               int try_short, int *was_short)
+/* What to_decimal makes of a double: s 10^k with its sign, or for s = 0 zero (k = 0) or a
+ * non-finite value (k = 1). */
+typedef struct number {
+    uint64_t s;
+    int k;
+    int negative;
+} number;
+
+/* The decimal of x: the integer and (when try_short is set) short-decimal shortcuts of
+ * the file comment, then the Schubfach search. *hits counts the short-decimal hits. The
+ * result does not depend on try_short. */
+static inline __attribute__((always_inline)) number to_decimal(double x, int try_short,
+                                                               unsigned *hits)
 {
     uint64_t bits;
     memcpy(&bits, &x, sizeof bits);
-    int negative = (int)(bits >> 63);
+    number r = {0, 0, (int)(bits >> 63)};
     uint64_t frac = bits & ((UINT64_C(1) << 52) - 1);
     int bexp = (int)((bits >> 52) & 0x7ff);
+    uint64_t c = frac;
+    int q = -1074;
     if (bexp == 0x7ff) {
-        memcpy(out, "null", 5);
-        return 4;
+        r.k = 1;
+        return r;
     }
-    if (bexp == 0 && frac == 0) {
-        if (negative) {
+    if (bexp != 0) {
+        c = (UINT64_C(1) << 52) | frac;
+        q = bexp - 1075;
+    } else if (frac == 0) {
+        return r;
+    }
+    if (q <= 0 && q > -53 && (c & ((UINT64_C(1) << -q) - 1)) == 0) {
+        /* an integer below 2^53 (file comment) */
+        r.s = c >> -q;
+        return r;
+    }
+    dec10 d;
+    if (try_short) {
+        d = short_decimal(fabs(x), bexp);
+        if (d.s != 0) {
+            ++*hits;
+            r.s = d.s;
+            r.k = d.k;
+            return r;
+        }
+    }
+    if (__builtin_expect(frac == 0, 0))
+        d = shortest_general(c, q, bexp > 1, fabs(x)); /* a power of two */
+    else
+        d = shortest(c, q, fabs(x));
+    r.s = d.s;
+    r.k = d.k;
+    return r;
+}
+
+/* Writes the text of r (to_decimal) at out, NUL-terminated, within API_FMT_DOUBLE_MAX
+ * bytes (each layout's stores are noted there), and returns its length. */
+static inline __attribute__((always_inline)) size_t layout(number r, char *out)
+{
+    if (__builtin_expect(r.s == 0, 0)) {
+        if (r.k != 0) {
+            memcpy(out, "null", 5);
+            return 4;
+        }
+        if (r.negative) {
             memcpy(out, "-0", 3);
             return 2;
         }
         memcpy(out, "0", 2);
         return 1;
     }
-
-    uint64_t c, s;
-    int q, k;
-    int lower_closer = 0;
-    if (bexp != 0) {
-        c = (UINT64_C(1) << 52) | frac;
-        q = bexp - 1075;
-        lower_closer = frac == 0 && bexp > 1;
-    } else {
-        c = frac;
-        q = -1074;
-    }
-
-    if (q <= 0 && q > -53 && (c & ((UINT64_C(1) << -q) - 1)) == 0) {
-        /* an integer below 2^53 (file comment) */
-        s = c >> -q;
-        k = 0;
-    } else if (try_short && short_decimal(fabs(x), bexp, &s, &k)) {
-        *was_short = 1;
-    } else if (shortest(c, q, lower_closer, &s, &k) != 0) {
-        slow_shortest(fabs(x), &s, &k);
-    }
-    if (s < 100000000)
-        return format_small(s, k, negative, out);
-    return format_decimal(s, k, negative, out);
+    if (r.s < 100000000)
+        return format_small(r.s, r.k, r.negative, out);
+    return format_decimal(r.s, r.k, r.negative, out);
 }
 
 /* Writes the shortest round-trip decimal of x in the JavaScript layout; "null" for a
  * non-finite x. Returns the length. Cannot fail; thread-safe (no state). */
 size_t api_fmt_double(double x, char *out)
 {
-    int was_short = 0;
-    return fmt_double(x, out, 1, &was_short);
+    unsigned hits = 0;
+    return layout(to_decimal(x, 1, &hits), out);
 }
+
+/* Numbers per block of api_fmt_doubles. */
+#define FMT_BLOCK 16
 
 /* Writes x[0], x[stride], ... (n values) as api_fmt_double does, with commas between, into
  * out (room for API_FMT_DOUBLES_MAX(n) bytes). Returns the length, not NUL-terminated.
- * Cannot fail; thread-safe. Arrays tend to be all short decimals (time grids) or all long
- * ones (responses), so after a run of misses the shortcut is only probed, at every 16th
+ * Cannot fail; thread-safe. It works a block at a time: first the decimals of the block,
+ * which are independent of each other and so overlap in the processor, then their text,
+ * where each number's place depends on the previous length. Arrays tend to be all short
+ * decimals (time grids) or all long ones (responses), so the short-decimal shortcut is
+ * tried on a whole block after a block with a hit, and else only on a block's first
  * number. */
 size_t api_fmt_doubles(const double *x, size_t n, size_t stride, char *out)
 {
     char *p = out;
-    unsigned misses = 0;
+    unsigned hits = 1;
     assert(stride >= 1);
-    for (size_t i = 0; i < n; i++) {
-        int was_short = 0;
-        int try_short = misses < 4 || (i & 15) == 0;
-        if (i > 0)
+    for (size_t i = 0; i < n; i += FMT_BLOCK) {
+        number r[FMT_BLOCK];
+        size_t m = n - i < FMT_BLOCK ? n - i : FMT_BLOCK;
+        const double *xi = x + i * stride;
+        if (hits != 0) {
+            hits = 0;
+            for (size_t j = 0; j < m; j++)
+                r[j] = to_decimal(xi[j * stride], 1, &hits);
+        } else {
+            r[0] = to_decimal(xi[0], 1, &hits);
+            for (size_t j = 1; j < m; j++)
+                r[j] = to_decimal(xi[j * stride], 0, &hits);
+        }
+        /* a comma after every number, the last one dropped at the end: each number's text
+         * ends by its start + API_FMT_DOUBLE_MAX, which for the last one is within
+         * API_FMT_DOUBLES_MAX(n) */
+        for (size_t j = 0; j < m; j++) {
+            p += layout(r[j], p);
             *p++ = ',';
-        p += fmt_double(x[i * stride], p, try_short, &was_short);
-        misses = was_short ? 0 : misses + (unsigned)try_short;
+        }
     }
-    return (size_t)(p - out);
+    return n == 0 ? 0 : (size_t)(p - out) - 1;
 }
