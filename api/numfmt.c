@@ -181,7 +181,29 @@ static inline __attribute__((always_inline)) dec10 choose(uint64_t vbl, uint64_t
     int up = (vb > mid) | ((vb == mid) & (int)(s & 1));
     int one_in = u_in ^ w_in;
     uint64_t r0 = s + (uint64_t)((one_in & w_in) | ((one_in ^ 1) & up));
-    dec10 d = {use_p ? sp + (uint64_t)wp_in : r0, k + use_p};
+    uint64_t pick = (uint64_t)0 - (uint64_t)use_p; /* a mask: GCC would branch on use_p */
+    dec10 d = {((sp + (uint64_t)wp_in) & pick) | (r0 & ~pick), k + use_p};
+    return d;
+}
+
+/* choose for shortest's normal doubles, whose scaled values are all odd: s >= 2^52 (so
+ * s >= 10) and vb, odd, is never the even midpoint 4s + 2. */
+static inline __attribute__((always_inline)) dec10 choose_odd(uint64_t vbl, uint64_t vb,
+                                                              uint64_t vbr, int even, int k)
+{
+    uint64_t lower = vbl + (uint64_t)!even;
+    uint64_t upper = vbr - (uint64_t)!even;
+    uint64_t s = vb >> 2;
+    uint64_t sp40 = 40 * (s / 10);
+    int up_in = lower <= sp40, wp_in = sp40 + 40 <= upper;
+    int use_p = up_in != wp_in;
+    uint64_t s4 = 4 * s;
+    int u_in = lower <= s4, w_in = s4 + 4 <= upper;
+    int up = vb > s4 + 2;
+    int one_in = u_in ^ w_in;
+    uint64_t r0 = s + (uint64_t)((one_in & w_in) | ((one_in ^ 1) & up));
+    uint64_t pick = (uint64_t)0 - (uint64_t)use_p; /* a mask: GCC would branch on use_p */
+    dec10 d = {((s / 10 + (uint64_t)wp_in) & pick) | (r0 & ~pick), k + use_p};
     return d;
 }
 
@@ -209,7 +231,20 @@ static __attribute__((noinline)) dec10 shortest_general(uint64_t c, int q, int l
     return choose(vbl, vb, vbr, (c & 1) == 0, k);
 }
 
-/* Shortest decimal of the positive finite double v = c 2^q when v is not a power of two
+/* The upper 64 bits of g cp / 2^64 (g = g[0] 2^64 + g[1]); *frac gets the next 64 bits,
+ * the fraction's top. */
+static inline __attribute__((always_inline)) uint64_t mul_top(const uint64_t g[2], uint64_t cp,
+                                                              uint64_t *frac)
+{
+    u128 lo = (u128)g[1] * cp;
+    u128 hi = (u128)g[0] * cp;
+    /* in 64-bit halves: GCC passes a 128-bit sum of these through memory */
+    uint64_t z = (uint64_t)hi + (uint64_t)(lo >> 64);
+    *frac = z;
+    return (uint64_t)(hi >> 64) + (z < (uint64_t)hi);
+}
+
+/* Shortest decimal of the positive normal double v = c 2^q when v is not a power of two
  * (equal neighbour distances). The three scaled values (4c - 2, 4c, 4c + 2) 2^h g / 2^128
  * are one product P = 4c 2^h g and P -/+ D with D = 2^(h+1) g, 192-bit sums; the top word
  * is the integer part and the middle one the fraction's top 64 bits. Those are exactly the
@@ -220,25 +255,14 @@ static inline __attribute__((always_inline)) dec10 shortest(uint64_t c, int q, d
     int k = floor_log10_pow2(q);
     int h = q + floor_log2_pow10(-k) + 1; /* 1..4, the generator's range check */
     const uint64_t *g = POW10_G[-k - POW10_MIN];
-    uint64_t g0 = g[0], g1 = g[1];
-    uint64_t cb = c << (h + 2);
-    u128 lo = (u128)g1 * cb, hi = (u128)g0 * cb;
-    /* P = p2:p1:p0 */
-    u128 p10 = (u128)(uint64_t)hi << 64 | (uint64_t)lo;
-    p10 += (u128)(uint64_t)(lo >> 64) << 64;
-    uint64_t p2 = (uint64_t)(hi >> 64) + ((uint64_t)(p10 >> 64) < (uint64_t)hi);
-    /* D = d2:d10, h + 1 <= 5 bits above g */
-    int sh = h + 1;
-    u128 d10 = ((u128)g0 << 64 | g1) << sh;
-    uint64_t d2 = g0 >> (64 - sh);
-    u128 r10 = p10 + d10;
-    uint64_t vbr = p2 + d2 + (r10 < p10);
-    u128 l10 = p10 - d10;
-    uint64_t vbl = p2 - d2 - (l10 > p10);
-    uint64_t fl = (uint64_t)(l10 >> 64), fb = (uint64_t)(p10 >> 64), fr = (uint64_t)(r10 >> 64);
+    uint64_t cb = c << (h + 2), d = (uint64_t)2 << h;
+    uint64_t fl, fb, fr;
+    uint64_t vbl = mul_top(g, cb - d, &fl);
+    uint64_t p2 = mul_top(g, cb, &fb);
+    uint64_t vbr = mul_top(g, cb + d, &fr);
     if (__builtin_expect((fl == 0) | (fb == 0) | (fr == 0), 0))
         return shortest_general(c, q, 0, v);
-    return choose(vbl | 1, p2 | 1, vbr | 1, (c & 1) == 0, k);
+    return choose_odd(vbl | 1, p2 | 1, vbr | 1, (c & 1) == 0, k);
 }
 
 /* The exact powers of ten as doubles (10^22 is the last one). */
@@ -333,13 +357,12 @@ typedef __m128i digits16;
 static inline __attribute__((always_inline)) digits16 make_digits16(uint32_t a, uint32_t b,
                                                                     int *n1)
 {
-    /* the first split in general registers, where it is quicker */
-    uint32_t ah = a / 10000, bh = b / 10000;
-    uint64_t a4 = ah | (uint64_t)(a - ah * 10000) << 32;
-    uint64_t b4 = bh | (uint64_t)(b - bh * 10000) << 32;
-    __m128i x = _mm_set_epi64x((long long)b4, (long long)a4); /* 32-bit lanes below 10^4 */
-    __m128i q = _mm_srli_epi16(_mm_mulhi_epu16(x, _mm_set1_epi32(5243)), 3);
-    __m128i r = _mm_sub_epi16(x, _mm_mullo_epi16(q, _mm_set1_epi32(100)));
+    __m128i v = _mm_set_epi64x((long long)b, (long long)a);
+    __m128i q = _mm_srli_epi64(_mm_mul_epu32(v, _mm_set1_epi64x(0xd1b71759)), 45);
+    __m128i r = _mm_sub_epi64(v, _mm_mul_epu32(q, _mm_set1_epi64x(10000)));
+    __m128i x = _mm_or_si128(q, _mm_slli_epi64(r, 32)); /* 32-bit lanes below 10^4 */
+    q = _mm_srli_epi16(_mm_mulhi_epu16(x, _mm_set1_epi32(5243)), 3);
+    r = _mm_sub_epi16(x, _mm_mullo_epi16(q, _mm_set1_epi32(100)));
     x = _mm_or_si128(q, _mm_slli_epi32(r, 16)); /* 16-bit lanes below 100 */
     q = _mm_mulhi_epu16(x, _mm_set1_epi16(6554));
     r = _mm_sub_epi16(x, _mm_mullo_epi16(q, _mm_set1_epi16(10)));
@@ -580,8 +603,8 @@ static inline __attribute__((always_inline)) number to_decimal(double x, int try
             return r;
         }
     }
-    if (__builtin_expect(frac == 0, 0))
-        d = shortest_general(c, q, bexp > 1, fabs(x)); /* a power of two */
+    if (__builtin_expect(frac == 0 || bexp == 0, 0))
+        d = shortest_general(c, q, frac == 0 && bexp > 1, fabs(x)); /* a power of two */
     else
         d = shortest(c, q, fabs(x));
     r.s = d.s;
