@@ -31,11 +31,26 @@
  *   in R, and then y 10^-J is that power, one digit), so its last digit is no finer than
  *   10^-J. A value that is not such a decimal fails the division test and takes the search.
  *
- * Digits are made eight at a time with multiplications on packed lanes (digit_block, and
- * with SSE2 sixteen at a time in write_16_digits). The caller's buffer is
- * API_FMT_DOUBLE_MAX (32) bytes, so the layout writes with stores of fixed sizes (no
- * library calls for variable lengths) and then sets the length and the NUL; each store's
- * end is noted below, all within the 32 bytes, and the bytes past the NUL are unspecified. */
+ * The search runs inline for the common double, a normal one that is not a power of two:
+ * there all three scaled values come with a fraction, which makes them odd, s = vb / 4 is
+ * at least 2^52, and the choice is made without branches (which candidate wins is close to
+ * random on measured data). Subnormals, powers of two and products whose fraction is too
+ * small to tell go to shortest_general, out of line, which keeps every case above.
+ *
+ * Digits: the significand s is first scaled to 17 digits, m = s 10^(17 - len), so that the
+ * digits start at a fixed place and the digits past the significant ones are '0'. Its
+ * first digit is one byte and the other 16 are made together (with SSE2 in 16-bit and byte
+ * lanes, make_digits16; portably as two digit_block words in a 128-bit integer), along with
+ * the count of significant digits. Each layout then writes them with stores only, at
+ * offsets fixed by the point position: a point inside the digits is a copy of the 16 with
+ * the bytes from the point on moved up one (open_gap). The caller's buffer is
+ * API_FMT_DOUBLE_MAX (32) bytes, and every store's end is noted below (the farthest ends
+ * by out + 27); the length and the NUL come last, and the bytes past the NUL are
+ * unspecified.
+ *
+ * api_fmt_doubles works in blocks of FMT_BLOCK numbers: first every decimal of the block
+ * (independent work that the processor overlaps), then the text, where each number's place
+ * depends on the length before it. */
 #include "api/numfmt.h"
 
 #include <assert.h>
@@ -209,8 +224,8 @@ static inline __attribute__((always_inline)) dec10 choose_odd(uint64_t vbl, uint
 
 /* Shortest decimal of the positive finite double v = c 2^q, the general way: both
  * neighbour distances (lower_closer at a power of two), round_to_odd with its exact
- * near-integer test, and the slow search when that cannot decide. Out of line: the inline
- * shortest below hands it only powers of two and products with a tiny fraction. */
+ * near-integer test, and the slow search when that cannot decide. Out of line: to_decimal
+ * and shortest hand it only subnormals, powers of two and products with a tiny fraction. */
 static __attribute__((noinline)) dec10 shortest_general(uint64_t c, int q, int lower_closer,
                                                          double v)
 {
@@ -245,15 +260,14 @@ static inline __attribute__((always_inline)) uint64_t mul_top(const uint64_t g[2
 }
 
 /* Shortest decimal of the positive normal double v = c 2^q when v is not a power of two
- * (equal neighbour distances). The three scaled values (4c - 2, 4c, 4c + 2) 2^h g / 2^128
- * are one product P = 4c 2^h g and P -/+ D with D = 2^(h+1) g, 192-bit sums; the top word
- * is the integer part and the middle one the fraction's top 64 bits. Those are exactly the
- * words round_to_odd takes from its own products; when each fraction is at least 2^-64 the
- * round to odd is the integer part | 1, else shortest_general decides. */
+ * (equal neighbour distances): the products of round_to_odd for 4c - 2, 4c and 4c + 2,
+ * inline. When each fraction's top 64 bits are nonzero the round to odd is the integer
+ * part | 1; else shortest_general decides exactly. */
 static inline __attribute__((always_inline)) dec10 shortest(uint64_t c, int q, double v)
 {
     int k = floor_log10_pow2(q);
-    int h = q + floor_log2_pow10(-k) + 1; /* 1..4, the generator's range check */
+    int h = q + floor_log2_pow10(-k) + 1;
+    assert(1 <= h && h <= 4); /* so c << (h + 2) < 2^59 */
     const uint64_t *g = POW10_G[-k - POW10_MIN];
     uint64_t cb = c << (h + 2), d = (uint64_t)2 << h;
     uint64_t fl, fb, fr;

@@ -635,6 +635,173 @@ START_TEST(test_fmt_doubles)
 }
 END_TEST
 
+/* Every combination of significant digit count n = 1..17 and decimal point position
+ * point = -25..25 (x = 0.d1..dn 10^point), both signs: each ECMA-262 layout (digits and
+ * zeros, a point inside the digits at every offset, "0.000..." and the exponent form) with
+ * every length, which numfmt.c lays out from fixed-offset stores. The inputs are random
+ * n-digit decimals read by strtod; the oracle gives the expected text, and the grid of
+ * (n, point) actually printed must be complete (17-digit outputs come from 17-digit inputs
+ * whose doubles need them all). */
+START_TEST(test_oracle_digit_point_grid)
+{
+    enum { PMIN = -25, PMAX = 25 };
+    static int seen[18][PMAX - PMIN + 1];
+    uint64_t state = 1729;
+    oracle_bad = 0;
+    memset(seen, 0, sizeof seen);
+    for (int n = 1; n <= 17; n++) {
+        for (int point = PMIN; point <= PMAX; point++) {
+            for (int r = 0; r < 40; r++) {
+                char buf[64];
+                size_t w = 0;
+                buf[w++] = '0';
+                buf[w++] = '.';
+                for (int i = 0; i < n; i++) {
+                    int digit = (int)(splitmix64(&state) % 10);
+                    if (i == 0 && digit == 0)
+                        digit = 1;
+                    if (i == n - 1 && digit == 0)
+                        digit = 7;
+                    buf[w++] = (char)('0' + digit);
+                }
+                snprintf(buf + w, sizeof buf - w, "e%d", point);
+                double x = strtod(buf, NULL);
+                check_oracle(x);
+                check_oracle(-x);
+                char out[API_FMT_DOUBLE_MAX];
+                decimal d;
+                api_fmt_double(x, out);
+                if (parse_decimal(out, &d) == 0 && d.point >= PMIN && d.point <= PMAX)
+                    seen[d.n][d.point - PMIN]++;
+            }
+        }
+    }
+    ck_assert_int_eq(oracle_bad, 0);
+    for (int n = 1; n <= 17; n++)
+        for (int point = PMIN; point <= PMAX; point++)
+            ck_assert_msg(seen[n][point - PMIN] > 0, "no output with %d digits, point %d", n,
+                          point);
+}
+END_TEST
+
+/* Doubles c 2^q with q in -64..0 and c odd: for small |q| the scaled products are exact
+ * integers (k <= 0, so 10^-k and its table entry are exact), which numfmt.c sends to its
+ * exact general path rather than the inline one; powers of two (the asymmetric interval)
+ * with their neighbours; subnormals with 1 to 52 significant bits. */
+START_TEST(test_oracle_exact_products)
+{
+    uint64_t state = 5040;
+    oracle_bad = 0;
+    for (int q = -64; q <= 0; q++) {
+        for (int r = 0; r < 400; r++) {
+            uint64_t c = (UINT64_C(1) << 52) | (splitmix64(&state) & UINT64_C(0xfffffffffffff)) | 1;
+            double x = ldexp((double)c, q);
+            check_oracle(x);
+            check_oracle(-x);
+        }
+    }
+    for (int e = -1074; e <= 1023; e++) {
+        double p = ldexp(1.0, e);
+        check_oracle(-p);
+        check_oracle(nextafter(p, 0.0) * (e % 2 == 0 ? 1.0 : -1.0));
+    }
+    for (int bitsn = 1; bitsn <= 52; bitsn++) {
+        for (int r = 0; r < 200; r++) {
+            uint64_t m = (splitmix64(&state) >> (64 - bitsn)) | (UINT64_C(1) << (bitsn - 1));
+            check_oracle(api_test_from_bits(m));
+            check_oracle(-api_test_from_bits(m));
+        }
+    }
+    ck_assert_int_eq(oracle_bad, 0);
+}
+END_TEST
+
+/* The longest texts each layout makes (25 characters: "-0.0000012345678901234567";
+ * 24 in exponent form, "-1.2345678901234567e-300"), written into buffers of exactly
+ * API_FMT_DOUBLE_MAX and API_FMT_DOUBLES_MAX(n) bytes from malloc, so that a store past
+ * the documented bounds is a heap overflow under AddressSanitizer; the array, n = 0..70
+ * (across the writer's blocks of 16), is the oracle's strings joined by commas. */
+START_TEST(test_exact_buffers)
+{
+    static const double longest[] = {
+        -1.2345678901234567e-6, -9.8765432109876543e-6, -1.2345678901234567e-300,
+        -1.7976931348623157e308, -123456789012345.67, -1.2345678901234567,
+        -0.1234567890123456, -1e20, -2.2250738585072014e-308, -5e-324, -0.0, NAN,
+    };
+    const size_t nl = sizeof longest / sizeof longest[0];
+    char want[64];
+    for (size_t i = 0; i < nl; i++) {
+        char *out = malloc(API_FMT_DOUBLE_MAX);
+        ck_assert_ptr_nonnull(out);
+        size_t len = api_fmt_double(longest[i], out);
+        oracle(longest[i], want, sizeof want);
+        ck_assert_str_eq(out, want);
+        ck_assert_uint_eq(len, strlen(want));
+        free(out);
+    }
+    oracle(longest[0], want, sizeof want);
+    ck_assert_uint_eq(strlen(want), 25); /* the longest any double prints */
+    static double x[70];
+    static char expect[API_FMT_DOUBLES_MAX(70)];
+    for (size_t n = 0; n <= 70; n++) {
+        size_t w = 0;
+        for (size_t i = 0; i < n; i++) {
+            /* mostly the longest, with a time-grid run in the middle (short decimals) */
+            x[i] = i >= 20 && i < 36 ? (double)i / 100.0 : longest[(i * 7 + n) % nl];
+            oracle(x[i], want, sizeof want);
+            if (i > 0)
+                expect[w++] = ',';
+            memcpy(expect + w, want, strlen(want));
+            w += strlen(want);
+        }
+        char *out = malloc(API_FMT_DOUBLES_MAX(n));
+        ck_assert_ptr_nonnull(out);
+        size_t len = api_fmt_doubles(x, n, 1, out);
+        ck_assert_uint_eq(len, w);
+        ck_assert_int_eq(memcmp(out, expect, w), 0);
+        free(out);
+    }
+}
+END_TEST
+
+/* api_fmt_doubles against the oracle joined by commas, with strides 1..3, on the service's
+ * values in long runs (Bode magnitude, dB and phase, noise) broken by runs of time-grid
+ * values and integers of every length, so the writer switches its short-decimal probing
+ * on and off inside and across its blocks. */
+START_TEST(test_fmt_doubles_oracle)
+{
+    enum { N = 6000 };
+    static double x[N];
+    static char got[API_FMT_DOUBLES_MAX(N)], expect[API_FMT_DOUBLES_MAX(N)];
+    uint64_t state = 8128;
+    for (int i = 0; i < N; i++) {
+        double w = pow(10.0, -3.0 + 6.0 * i / (N - 1));
+        double complex h = 4.0 / ((I * w) * (I * w) + 1.2 * I * w + 4.0);
+        int run = (i / 53) % 5;
+        double u = (double)(splitmix64(&state) >> 11) * 0x1p-53;
+        x[i] = run == 0   ? cabs(h)
+               : run == 1 ? 20.0 * log10(cabs(h))
+               : run == 2 ? i / 100.0
+               : run == 3 ? carg(h) * (180.0 / M_PI)
+                          : (i % 2 ? (double)(splitmix64(&state) >> (11 + i % 53)) : u - 0.5);
+    }
+    for (size_t stride = 1; stride <= 3; stride++) {
+        size_t n = N / stride, w = 0;
+        for (size_t i = 0; i < n; i++) {
+            char want[64];
+            oracle(x[i * stride], want, sizeof want);
+            if (i > 0)
+                expect[w++] = ',';
+            memcpy(expect + w, want, strlen(want));
+            w += strlen(want);
+        }
+        size_t len = api_fmt_doubles(x, n, stride, got);
+        ck_assert_uint_eq(len, w);
+        ck_assert_int_eq(memcmp(got, expect, w), 0);
+    }
+}
+END_TEST
+
 static Suite *numfmt_suite(void)
 {
     Suite *s = suite_create("numfmt");
@@ -651,6 +818,10 @@ static Suite *numfmt_suite(void)
     tcase_add_test(tc, test_oracle_short_decimals);
     tcase_add_test(tc, test_oracle_edges);
     tcase_add_test(tc, test_fmt_doubles);
+    tcase_add_test(tc, test_oracle_digit_point_grid);
+    tcase_add_test(tc, test_oracle_exact_products);
+    tcase_add_test(tc, test_exact_buffers);
+    tcase_add_test(tc, test_fmt_doubles_oracle);
     suite_add_tcase(s, tc);
     return s;
 }
