@@ -463,7 +463,8 @@ static inline __attribute__((always_inline)) uint64_t exponent_text(int e, int *
  * are made left-aligned, m = s 10^(17 - len) with 10^16 <= m < 10^17: the first digit and
  * 16 more, those past the significant ones being '0', so the layouts below take them
  * from registers at fixed offsets and only store. Every store ends by out + 27. */
-static inline __attribute__((always_inline)) size_t format_decimal(uint64_t s, int k, int negative, char *out)
+static inline __attribute__((always_inline)) size_t format_decimal(uint64_t s, int k,
+                                                                   int negative, char *out)
 {
     /* the common 16 or 17 digits without a table lookup on the digits' path */
     int len;
@@ -535,7 +536,8 @@ static __attribute__((noinline)) size_t format_exponent(uint64_t s, int k, int n
 
 /* format_decimal for s < 10^8 (integers, short decimals): the digits stay in one register
  * word, so every store comes straight from registers. */
-static inline __attribute__((always_inline)) size_t format_small(uint64_t s, int k, int negative, char *out)
+static inline __attribute__((always_inline)) size_t format_small(uint64_t s, int k,
+                                                                 int negative, char *out)
 {
     assert(s >= 1 && s < 100000000);
     int len = decimal_length(s);
