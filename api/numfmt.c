@@ -201,24 +201,23 @@ static inline __attribute__((always_inline)) dec10 choose(uint64_t vbl, uint64_t
     return d;
 }
 
-/* choose for shortest's normal doubles, whose scaled values are all odd: s >= 2^52 (so
- * s >= 10) and vb, odd, is never the even midpoint 4s + 2. */
+/* choose for shortest's normal doubles, whose scaled values are all odd (none is an
+ * integer) and whose half width 2^(q-1) 10^-k exceeds 1/2 (q = k = 0 is an integer, taken
+ * by its shortcut): the closer of s and s + 1 is then always in R (it is within 1/2 of
+ * v 10^-k, never exactly 1/2 away), so when no multiple of 10^(k+1) is in R it is the
+ * answer, and it is s + 1 exactly when vb = 4s + 3. */
 static inline __attribute__((always_inline)) dec10 choose_odd(uint64_t vbl, uint64_t vb,
                                                               uint64_t vbr, int even, int k)
 {
     uint64_t lower = vbl + (uint64_t)!even;
     uint64_t upper = vbr - (uint64_t)!even;
-    uint64_t s = vb >> 2;
-    uint64_t sp40 = 40 * (s / 10);
+    uint64_t sp = (vb >> 2) / 10;
+    uint64_t sp40 = 40 * sp;
     int up_in = lower <= sp40, wp_in = sp40 + 40 <= upper;
-    int use_p = up_in != wp_in;
-    uint64_t s4 = 4 * s;
-    int u_in = lower <= s4, w_in = s4 + 4 <= upper;
-    int up = vb > s4 + 2;
-    int one_in = u_in ^ w_in;
-    uint64_t r0 = s + (uint64_t)((one_in & w_in) | ((one_in ^ 1) & up));
+    int use_p = up_in | wp_in; /* R is under 40 wide: at most one is in */
+    uint64_t r0 = (vb + 2) >> 2;
     uint64_t pick = (uint64_t)0 - (uint64_t)use_p; /* a mask: GCC would branch on use_p */
-    dec10 d = {((s / 10 + (uint64_t)wp_in) & pick) | (r0 & ~pick), k + use_p};
+    dec10 d = {((sp + (uint64_t)wp_in) & pick) | (r0 & ~pick), k + use_p};
     return d;
 }
 
@@ -260,21 +259,32 @@ static inline __attribute__((always_inline)) uint64_t mul_top(const uint64_t g[2
 }
 
 /* Shortest decimal of the positive normal double v = c 2^q when v is not a power of two
- * (equal neighbour distances): the products of round_to_odd for 4c - 2, 4c and 4c + 2,
- * inline. When each fraction's top 64 bits are nonzero the round to odd is the integer
- * part | 1; else shortest_general decides exactly. */
+ * (equal neighbour distances), with one product. round_to_odd's products for the bounds are
+ * g (cb -+ d) / 2^128 = P -+ W with P = g cb / 2^128 and W = g d / 2^128 = g 2^(h+1) / 2^128,
+ * which is g shifted: no multiplication. P and W are kept to 2^-64 (truncated, so each is
+ * under 2^-64 low) and the bounds are their difference and sum, at most 2^-64 off for the
+ * lower and 2^-63 low for the upper. With the approximation's own overshoot below 2^-69,
+ * a computed fraction word f tells the true floor and that the true value is no integer
+ * when f >= 1 for the value, f >= 2 for the lower bound and f <= 2^64 - 2 for the upper
+ * one: the true value is then strictly between the integer part and the next integer. In
+ * that case the round to odd is the integer part | 1; else shortest_general decides
+ * exactly. */
 static inline __attribute__((always_inline)) dec10 shortest(uint64_t c, int q, double v)
 {
     int k = floor_log10_pow2(q);
     int h = q + floor_log2_pow10(-k) + 1;
     assert(1 <= h && h <= 4); /* so c << (h + 2) < 2^59 */
     const uint64_t *g = POW10_G[-k - POW10_MIN];
-    uint64_t cb = c << (h + 2), d = (uint64_t)2 << h;
-    uint64_t fl, fb, fr;
-    uint64_t vbl = mul_top(g, cb - d, &fl);
+    uint64_t cb = c << (h + 2);
+    uint64_t fb;
     uint64_t p2 = mul_top(g, cb, &fb);
-    uint64_t vbr = mul_top(g, cb + d, &fr);
-    if (__builtin_expect((fl == 0) | (fb == 0) | (fr == 0), 0))
+    /* the half width g 2^(h + 1) / 2^128 in 64.64 fixed point, truncated */
+    uint64_t dn = g[0] >> (63 - h);
+    uint64_t df = (g[0] << (h + 1)) | (g[1] >> (63 - h));
+    uint64_t fl = fb - df, fr = fb + df;
+    uint64_t vbl = p2 - dn - (uint64_t)(fb < df);
+    uint64_t vbr = p2 + dn + (uint64_t)(fr < fb);
+    if (__builtin_expect((fb == 0) | (fl < 2) | (fr + 1 < 2), 0))
         return shortest_general(c, q, 0, v);
     return choose_odd(vbl | 1, p2 | 1, vbr | 1, (c & 1) == 0, k);
 }
