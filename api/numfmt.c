@@ -201,23 +201,22 @@ static inline __attribute__((always_inline)) dec10 choose(uint64_t vbl, uint64_t
     return d;
 }
 
-/* choose for shortest's normal doubles, whose scaled values are all odd (none is an
- * integer) and whose half width 2^(q-1) 10^-k exceeds 1/2 (q = k = 0 is an integer, taken
- * by its shortcut): the closer of s and s + 1 is then always in R (it is within 1/2 of
- * v 10^-k, never exactly 1/2 away), so when no multiple of 10^(k+1) is in R it is the
- * answer, and it is s + 1 exactly when vb = 4s + 3. */
-static inline __attribute__((always_inline)) dec10 choose_odd(uint64_t vbl, uint64_t vb,
-                                                              uint64_t vbr, int even, int k)
+/* The choice for shortest's normal doubles, from the integer parts nl, nb, nr of the
+ * scaled bounds and value, none of which is an integer. Then whether an end belongs to R
+ * does not matter (no candidate is an end), and comparing a multiple of 4 with a bound is
+ * comparing it with the bound's integer part. R is under 40 wide, so the only multiple of
+ * 10^(k+1) that can be in R is the largest one below the upper bound, 40 (nr / 40), which
+ * is in R when above the lower one. Else the answer is the closer of s = nb / 4 and s + 1:
+ * it is always in R, being within 1/2 of v 10^-k (never exactly: vb is no integer) while
+ * the half width 2^(q-1) 10^-k exceeds 1/2 (it is 1/2 only at q = k = 0, an integer,
+ * which its shortcut takes). It is s + 1 when nb mod 4 >= 2. */
+static inline __attribute__((always_inline)) dec10 choose_fast(uint64_t nl, uint64_t nb,
+                                                               uint64_t nr, int k)
 {
-    uint64_t lower = vbl + (uint64_t)!even;
-    uint64_t upper = vbr - (uint64_t)!even;
-    uint64_t sp = (vb >> 2) / 10;
-    uint64_t sp40 = 40 * sp;
-    int up_in = lower <= sp40, wp_in = sp40 + 40 <= upper;
-    int use_p = up_in | wp_in; /* R is under 40 wide: at most one is in */
-    uint64_t r0 = (vb + 2) >> 2;
-    uint64_t pick = (uint64_t)0 - (uint64_t)use_p; /* a mask: GCC would branch on use_p */
-    dec10 d = {((sp + (uint64_t)wp_in) & pick) | (r0 & ~pick), k + use_p};
+    uint64_t sp = nr / 40;
+    int use_p = 40 * sp > nl;
+    uint64_t r0 = (nb + 2) >> 2;
+    dec10 d = {use_p ? sp : r0, k + use_p};
     return d;
 }
 
@@ -277,16 +276,16 @@ static inline __attribute__((always_inline)) dec10 shortest(uint64_t c, int q, d
     const uint64_t *g = POW10_G[-k - POW10_MIN];
     uint64_t cb = c << (h + 2);
     uint64_t fb;
-    uint64_t p2 = mul_top(g, cb, &fb);
+    uint64_t nb = mul_top(g, cb, &fb);
     /* the half width g 2^(h + 1) / 2^128 in 64.64 fixed point, truncated */
     uint64_t dn = g[0] >> (63 - h);
     uint64_t df = (g[0] << (h + 1)) | (g[1] >> (63 - h));
     uint64_t fl = fb - df, fr = fb + df;
-    uint64_t vbl = p2 - dn - (uint64_t)(fb < df);
-    uint64_t vbr = p2 + dn + (uint64_t)(fr < fb);
-    if (__builtin_expect((fb == 0) | (fl < 2) | (fr + 1 < 2), 0))
+    uint64_t nl = nb - dn - (uint64_t)(fb < df);
+    uint64_t nr = nb + dn + (uint64_t)(fr < fb);
+    if (__builtin_expect(fb == 0 || fl < 2 || fr + 1 < 2, 0))
         return shortest_general(c, q, 0, v);
-    return choose_odd(vbl | 1, p2 | 1, vbr | 1, (c & 1) == 0, k);
+    return choose_fast(nl, nb, nr, k);
 }
 
 /* The exact powers of ten as doubles (10^22 is the last one). */
