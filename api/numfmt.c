@@ -70,21 +70,23 @@
 __extension__ typedef unsigned __int128 u128;
 
 /* floor(log10(2^q)), floor(log10(3/4 2^q)) for |q| <= 1100 and floor(log2(10^j)) for
- * |j| <= 330: the generator checks the constants exactly over these ranges. The bias keeps
- * the shifted number nonnegative so the shift is a plain floor division. */
+ * |j| <= 330: the generator checks the constants exactly over these ranges. The right
+ * shift of a negative number is a floor division by the power of two: C11 leaves it to
+ * the implementation, and GCC and Clang (which this file needs for __int128) document it
+ * as the arithmetic shift. */
 static int floor_log10_pow2(int q)
 {
-    return (int)((((int64_t)q * 1262611) + ((int64_t)1 << 40)) >> 22) - (1 << 18);
+    return (int)(((int64_t)q * 1262611) >> 22);
 }
 
 static int floor_log10_three_quarters_pow2(int q)
 {
-    return (int)((((int64_t)q * 1262611 - 524031) + ((int64_t)1 << 40)) >> 22) - (1 << 18);
+    return (int)(((int64_t)q * 1262611 - 524031) >> 22);
 }
 
 static int floor_log2_pow10(int j)
 {
-    return (int)((((int64_t)j * 1741647) + ((int64_t)1 << 40)) >> 19) - (1 << 21);
+    return (int)(((int64_t)j * 1741647) >> 19);
 }
 
 static int count_trailing_zeros(uint64_t x)
