@@ -31,11 +31,13 @@
  *   in R, and then y 10^-J is that power, one digit), so its last digit is no finer than
  *   10^-J. A value that is not such a decimal fails the division test and takes the search.
  *
- * The search runs inline for the common double, a normal one that is not a power of two:
- * there all three scaled values come with a fraction, which makes them odd, s = vb / 4 is
- * at least 2^52, and the choice is made without branches (which candidate wins is close to
- * random on measured data). Subnormals, powers of two and products whose fraction is too
- * small to tell go to shortest_general, out of line, which keeps every case above.
+ * The search runs inline for the common double, a normal one that is not a power of two,
+ * with one 128x64-bit product: the bounds' products differ from the value's by g times
+ * the neighbour distance, a power of two, so they come from g's high word (shortest).
+ * When none of the three scaled values is an integer (their fractions tell) the rules
+ * about R's ends cannot matter, and the choice is a comparison and a conditional move
+ * (choose_fast). Subnormals, powers of two and products whose fraction is too small to
+ * tell go to shortest_general, out of line, which keeps every case above.
  *
  * Digits: the significand s is first scaled to 17 digits, m = s 10^(17 - len), so that the
  * digits start at a fixed place and the digits past the significant ones are '0'. Its
@@ -260,32 +262,34 @@ static inline __attribute__((always_inline)) uint64_t mul_top(const uint64_t g[2
 }
 
 /* Shortest decimal of the positive normal double v = c 2^q when v is not a power of two
- * (equal neighbour distances), with one product. round_to_odd's products for the bounds are
- * g (cb -+ d) / 2^128 = P -+ W with P = g cb / 2^128 and W = g d / 2^128 = g 2^(h+1) / 2^128,
- * which is g shifted: no multiplication. P and W are kept to 2^-64 (truncated, so each is
- * under 2^-64 low) and the bounds are their difference and sum, at most 2^-64 off for the
- * lower and 2^-63 low for the upper. With the approximation's own overshoot below 2^-69,
- * a computed fraction word f tells the true floor and that the true value is no integer
- * when f >= 1 for the value, f >= 2 for the lower bound and f <= 2^64 - 2 for the upper
- * one: the true value is then strictly between the integer part and the next integer. In
- * that case the round to odd is the integer part | 1; else shortest_general decides
- * exactly. */
+ * (equal neighbour distances), with one product. round_to_odd would multiply g by
+ * cb -+ d (cb = 4c 2^h, d = 2^(h+1)), and g (cb -+ d) / 2^128 = P -+ W exactly, with
+ * P = g cb / 2^128 and W = g d / 2^128. Here P is mul_top's 128 bits (under 2^-64 low) and
+ * W is taken as W0 = g[0] d / 2^64, one 64x64 product and exact, below W by
+ * g[1] d / 2^128 < 2^(h+1-64) <= 32 e (e = 2^-64). So the computed bounds are
+ * L = P - W0 in (vbl' - e, vbl' + 32 e) and U = P + W0 in (vbr' - 33 e, vbr'], where
+ * vbl' and vbr' are g's own products, at most e / 32 above the true bounds (the file
+ * comment). The true lower bound then lies in (L - 32 e - e / 32, L + e) and the upper in
+ * (U - e / 32, U + 33 e). With fraction words fl and fr, the true bounds are strictly
+ * between their computed integer part and the next integer (known floor, no integer) when
+ * fl >= 33 and 1 <= fr <= 2^64 - 33, and the value when its fraction word is nonzero; the
+ * rest (bounds or value on or very near the decimal grid) goes to shortest_general. */
 static inline __attribute__((always_inline)) dec10 shortest(uint64_t c, int q, double v)
 {
     int k = floor_log10_pow2(q);
     int h = q + floor_log2_pow10(-k) + 1;
     assert(1 <= h && h <= 4); /* so c << (h + 2) < 2^59 */
     const uint64_t *g = POW10_G[-k - POW10_MIN];
-    uint64_t cb = c << (h + 2);
+    uint64_t d = (uint64_t)2 << h;
     uint64_t fb;
-    uint64_t nb = mul_top(g, cb, &fb);
-    /* the half width g 2^(h + 1) / 2^128 in 64.64 fixed point, truncated */
-    uint64_t dn = g[0] >> (63 - h);
-    uint64_t df = (g[0] << (h + 1)) | (g[1] >> (63 - h));
+    uint64_t nb = mul_top(g, c * 2 * d, &fb);
+    /* the half width g[0] d / 2^64 in 64.64 fixed point, exact */
+    u128 w = (u128)g[0] * d;
+    uint64_t dn = (uint64_t)(w >> 64), df = (uint64_t)w;
     uint64_t fl = fb - df, fr = fb + df;
     uint64_t nl = nb - dn - (uint64_t)(fb < df);
     uint64_t nr = nb + dn + (uint64_t)(fr < fb);
-    if (__builtin_expect(fb == 0 || fl < 2 || fr + 1 < 2, 0))
+    if (__builtin_expect(fb == 0 || fl < 33 || fr + 32 < 33, 0))
         return shortest_general(c, q, 0, v);
     return choose_fast(nl, nb, nr, k);
 }

@@ -716,6 +716,102 @@ START_TEST(test_oracle_exact_products)
 }
 END_TEST
 
+/* Doubles v = c 2^q above 2^53 whose lower or upper rounding bound (c -+ 1/2) 2^q is an
+ * exact multiple of 10^k, k = floor(log10 2^q): an end of the interval on the decimal grid
+ * of the search, where whether the end belongs to the interval (c even) decides, while v
+ * itself is off that grid. numfmt.c's one-product search must see that the bound's
+ * fraction is too close to an integer to tell and hand these to its exact path. For each
+ * q in 1..76 (5^k < 2^52) the c with 2c -+ 1 = 0 mod 5^k are taken both odd and even,
+ * with their neighbours c -+ 1; the expected text is the oracle's (C library digits). The
+ * exact integer test of numfmt.c (scaled_is_integer) confirms each case is on the grid. */
+START_TEST(test_oracle_bound_on_decimal)
+{
+    uint64_t state = 4181;
+    long on_grid = 0;
+    oracle_bad = 0;
+    for (int q = 1; q <= 76; q++) {
+        int k = floor_log10_pow2(q);
+        uint64_t p5 = 1;
+        for (int i = 0; i < k; i++)
+            p5 *= 5;
+        for (int side = -1; side <= 1; side += 2) {
+            for (int r = 0; r < 24; r++) {
+                /* 2c + side = t p5 with t odd (p5 is odd): c = (t p5 - side) / 2 */
+                uint64_t lo = UINT64_C(1) << 52, span = 2 * lo / p5; /* 2c in [2 lo, 4 lo) */
+                uint64_t t = span + 1 + splitmix64(&state) % (span > 3 ? span - 2 : 1);
+                t |= 1;
+                if (r % 2 == 1)
+                    t += 2; /* the next odd t: c changes parity every other step */
+                uint64_t c = (t * p5 - (uint64_t)(int64_t)side) / 2;
+                if (c < lo || c >= 2 * lo)
+                    continue;
+                on_grid += scaled_is_integer(2 * c + (uint64_t)(int64_t)side, q - 1, k);
+                for (int dc = -1; dc <= 1; dc++) {
+                    check_oracle(ldexp((double)(c + (uint64_t)(int64_t)dc), q));
+                    check_oracle(-ldexp((double)(c + (uint64_t)(int64_t)dc), q));
+                }
+            }
+        }
+    }
+    ck_assert_int_eq(oracle_bad, 0);
+    /* every q's cases are on the grid: 76 q, two sides, up to 24 each */
+    ck_assert_int_gt(on_grid, 76 * 2 * 20);
+}
+END_TEST
+
+/* Shortest forms that are a multiple of 10^(k+1) (fewer digits than the search's 10^k
+ * grid), in the fast search's range outside the short-decimal shortcut: random n-digit
+ * decimals, n = 1..16, at every decimal exponent from -307 to 308, read by strtod, and their
+ * two neighbouring doubles (mostly 16 or 17 digits, the closer of the two grid candidates
+ * on either side of v). Expected: the oracle's text. The inline search (shortest) must also
+ * agree with numfmt.c's exact general path (shortest_general) on every normal double here
+ * that is not a power of two. */
+START_TEST(test_oracle_decimal_multiples)
+{
+    uint64_t state = 6765;
+    long fast = 0;
+    oracle_bad = 0;
+    for (int e = -307; e <= 308; e++) {
+        for (int n = 1; n <= 16; n++) {
+            char buf[64];
+            size_t w = 0;
+            for (int i = 0; i < n; i++) {
+                int digit = (int)(splitmix64(&state) % 10);
+                if (i == 0 && digit == 0)
+                    digit = 3;
+                buf[w++] = (char)('0' + digit);
+                if (i == 0)
+                    buf[w++] = '.';
+            }
+            snprintf(buf + w, sizeof buf - w, "e%d", e);
+            double x = strtod(buf, NULL);
+            double y[3] = {x, nextafter(x, 0.0), nextafter(x, INFINITY)};
+            for (int j = 0; j < 3; j++) {
+                if (!isfinite(y[j]))
+                    continue;
+                check_oracle(y[j]);
+                uint64_t bits = api_test_to_bits(y[j]);
+                uint64_t frac = bits & ((UINT64_C(1) << 52) - 1);
+                int bexp = (int)((bits >> 52) & 0x7ff);
+                if (bexp == 0 || frac == 0)
+                    continue;
+                uint64_t c = frac | (UINT64_C(1) << 52);
+                int q = bexp - 1075;
+                if (q <= 0 && q > -53 && (c & ((UINT64_C(1) << -q) - 1)) == 0)
+                    continue; /* an integer below 2^53: its own shortcut */
+                dec10 a = shortest(c, q, y[j]), b = shortest_general(c, q, 0, y[j]);
+                ck_assert_msg(a.s == b.s && a.k == b.k, "%.17g: inline %llu e%d, exact %llu e%d",
+                              y[j], (unsigned long long)a.s, a.k, (unsigned long long)b.s,
+                              b.k);
+                fast++;
+            }
+        }
+    }
+    ck_assert_int_eq(oracle_bad, 0);
+    ck_assert_int_gt(fast, 616 * 16 * 2);
+}
+END_TEST
+
 /* The longest texts each layout makes (25 characters: "-0.0000012345678901234567";
  * 24 in exponent form, "-1.2345678901234567e-300"), written into buffers of exactly
  * API_FMT_DOUBLE_MAX and API_FMT_DOUBLES_MAX(n) bytes from malloc, so that a store past
@@ -820,6 +916,8 @@ static Suite *numfmt_suite(void)
     tcase_add_test(tc, test_fmt_doubles);
     tcase_add_test(tc, test_oracle_digit_point_grid);
     tcase_add_test(tc, test_oracle_exact_products);
+    tcase_add_test(tc, test_oracle_bound_on_decimal);
+    tcase_add_test(tc, test_oracle_decimal_multiples);
     tcase_add_test(tc, test_exact_buffers);
     tcase_add_test(tc, test_fmt_doubles_oracle);
     suite_add_tcase(s, tc);
