@@ -248,23 +248,10 @@ static __attribute__((noinline)) dec10 shortest_general(uint64_t c, int q, int l
     return choose(vbl, vb, vbr, (c & 1) == 0, k);
 }
 
-/* The upper 64 bits of g cp / 2^64 (g = g[0] 2^64 + g[1]); *frac gets the next 64 bits,
- * the fraction's top. */
-static inline __attribute__((always_inline)) uint64_t mul_top(const uint64_t g[2], uint64_t cp,
-                                                              uint64_t *frac)
-{
-    u128 lo = (u128)g[1] * cp;
-    u128 hi = (u128)g[0] * cp;
-    /* in 64-bit halves: GCC passes a 128-bit sum of these through memory */
-    uint64_t z = (uint64_t)hi + (uint64_t)(lo >> 64);
-    *frac = z;
-    return (uint64_t)(hi >> 64) + (z < (uint64_t)hi);
-}
-
 /* Shortest decimal of the positive normal double v = c 2^q when v is not a power of two
  * (equal neighbour distances), with one product. round_to_odd would multiply g by
  * cb -+ d (cb = 4c 2^h, d = 2^(h+1)), and g (cb -+ d) / 2^128 = P -+ W exactly, with
- * P = g cb / 2^128 and W = g d / 2^128. Here P is mul_top's 128 bits (under 2^-64 low) and
+ * P = g cb / 2^128 and W = g d / 2^128. Here P is kept to 128 bits (under 2^-64 low) and
  * W is taken as W0 = g[0] d / 2^64, one 64x64 product and exact, below W by
  * g[1] d / 2^128 < 2^(h+1-64) <= 32 e (e = 2^-64). So the computed bounds are
  * L = P - W0 in (vbl' - e, vbl' + 32 e) and U = P + W0 in (vbr' - 33 e, vbr'], where
@@ -281,8 +268,11 @@ static inline __attribute__((always_inline)) dec10 shortest(uint64_t c, int q, d
     assert(1 <= h && h <= 4); /* so c << (h + 2) < 2^59 */
     const uint64_t *g = POW10_G[-k - POW10_MIN];
     uint64_t d = (uint64_t)2 << h;
-    uint64_t fb;
-    uint64_t nb = mul_top(g, c * 2 * d, &fb);
+    /* P: the top 128 bits of the 192-bit g cb, cb = 4c 2^h (the low word of g[1] cb
+     * dropped), as one 128-bit sum, which GCC makes an add with carry */
+    uint64_t cb = c * 2 * d;
+    u128 pb = (u128)g[0] * cb + (uint64_t)(((u128)g[1] * cb) >> 64);
+    uint64_t nb = (uint64_t)(pb >> 64), fb = (uint64_t)pb;
     /* the half width g[0] d / 2^64 in 64.64 fixed point, exact */
     u128 w = (u128)g[0] * d;
     uint64_t dn = (uint64_t)(w >> 64), df = (uint64_t)w;
