@@ -263,8 +263,10 @@ static __attribute__((noinline)) dec10 shortest_general(uint64_t c, int q, int l
  * rest (bounds or value on or very near the decimal grid) goes to shortest_general. */
 static inline __attribute__((always_inline)) dec10 shortest(uint64_t c, int q, double v)
 {
-    int k = floor_log10_pow2(q);
-    int h = q + floor_log2_pow10(-k) + 1;
+    /* floor_log10_pow2 and floor_log2_pow10 in 64 bits, so that the index needs no
+     * sign extension */
+    int64_t k = ((int64_t)q * 1262611) >> 22;
+    int h = q + (int)((k * -1741647) >> 19) + 1;
     assert(1 <= h && h <= 4); /* so c << (h + 2) < 2^59 */
     const uint64_t *g = POW10_G[-k - POW10_MIN];
     uint64_t d = (uint64_t)2 << h;
@@ -281,7 +283,7 @@ static inline __attribute__((always_inline)) dec10 shortest(uint64_t c, int q, d
     uint64_t nr = nb + dn + (uint64_t)(fr < fb);
     if (__builtin_expect(fb == 0 || fl < 33 || fr + 32 < 33, 0))
         return shortest_general(c, q, 0, v);
-    return choose_fast(nl, nb, nr, k);
+    return choose_fast(nl, nb, nr, (int)k);
 }
 
 /* The exact powers of ten as doubles (10^22 is the last one). */
