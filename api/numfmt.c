@@ -47,12 +47,12 @@
  * offsets fixed by the point position: a point inside the digits is a copy of the 16 with
  * the bytes from the point on moved up one (open_gap). The caller's buffer is
  * API_FMT_DOUBLE_MAX (32) bytes, and every store's end is noted below (the farthest ends
- * by out + 27); the length and the NUL come last, and the bytes past the NUL are
- * unspecified.
+ * by out + 27); the length and the terminating byte (the NUL, or api_fmt_doubles' comma)
+ * come last, and the bytes past it are unspecified.
  *
- * api_fmt_doubles works in blocks of FMT_BLOCK numbers: first every decimal of the block
- * (independent work that the processor overlaps), then the text, where each number's place
- * depends on the length before it. */
+ * api_fmt_doubles makes each number's decimal before it lays out the text of the number
+ * ahead (independent work that the processor overlaps: each text's place depends on the
+ * lengths before it, a decimal on nothing). */
 #include "api/numfmt.h"
 
 #include <assert.h>
@@ -170,6 +170,26 @@ static void slow_shortest(double v, uint64_t *s, int *k)
     abort();
 }
 
+static const uint64_t POW10_U64[18] = {
+    UINT64_C(1), UINT64_C(10), UINT64_C(100), UINT64_C(1000), UINT64_C(10000),
+    UINT64_C(100000), UINT64_C(1000000), UINT64_C(10000000), UINT64_C(100000000),
+    UINT64_C(1000000000), UINT64_C(10000000000), UINT64_C(100000000000),
+    UINT64_C(1000000000000), UINT64_C(10000000000000), UINT64_C(100000000000000),
+    UINT64_C(1000000000000000), UINT64_C(10000000000000000),
+    UINT64_C(100000000000000000),
+};
+
+/* Number of decimal digits of 1 <= s < 10^17. */
+static inline __attribute__((always_inline)) int decimal_length(uint64_t s)
+{
+    assert(s >= 1 && s < POW10_U64[17]);
+    /* s has bits bits, so floor(log10 s) is t - 1 or t for t = floor(bits log10 2), which
+     * bits 1233 >> 12 is for bits <= 64 (1233 / 4096 is just below log10 2) */
+    int bits = 64 - __builtin_clzll(s);
+    int t = (bits * 1233) >> 12;
+    return t + (s >= POW10_U64[t]);
+}
+
 /* dec10: a decimal s 10^k, returned by value so that it stays in registers. */
 typedef struct dec10 {
     uint64_t s;
@@ -213,14 +233,17 @@ static inline __attribute__((always_inline)) dec10 choose(uint64_t vbl, uint64_t
  * is in R when above the lower one. Else the answer is the closer of s = nb / 4 and s + 1:
  * it is always in R, being within 1/2 of v 10^-k (never exactly: vb is no integer) while
  * the half width 2^(q-1) 10^-k exceeds 1/2 (it is 1/2 only at q = k = 0, an integer,
- * which its shortcut takes). It is s + 1 when nb mod 4 >= 2. */
+ * which its shortcut takes). It is s + 1 when nb mod 4 >= 2.
+ * The multiple of 10^(k+1) is returned as 10 sp 10^k, so that both answers share k and
+ * lie in [10^15, 10^17): v 10^-k is in [2^52, 10 2^53) (10^k <= 2^q < 10^(k+1),
+ * 2^52 <= c < 2^53), and so is each answer but for less than one unit. */
 static inline __attribute__((always_inline)) dec10 choose_fast(uint64_t nl, uint64_t nb,
                                                                uint64_t nr, int k)
 {
-    uint64_t sp = nr / 40;
-    int use_p = 40 * sp > nl;
+    uint64_t sp10 = nr / 40 * 10;
+    int use_p = 4 * sp10 > nl;
     uint64_t r0 = (nb + 2) >> 2;
-    dec10 d = {use_p ? sp : r0, k + use_p};
+    dec10 d = {use_p ? sp10 : r0, k};
     return d;
 }
 
@@ -228,8 +251,7 @@ static inline __attribute__((always_inline)) dec10 choose_fast(uint64_t nl, uint
  * neighbour distances (lower_closer at a power of two), round_to_odd with its exact
  * near-integer test, and the slow search when that cannot decide. Out of line: to_decimal
  * and shortest hand it only subnormals, powers of two and products with a tiny fraction. */
-static __attribute__((noinline)) dec10 shortest_general(uint64_t c, int q, int lower_closer,
-                                                         double v)
+static dec10 shortest_general_digits(uint64_t c, int q, int lower_closer, double v)
 {
     int k = lower_closer ? floor_log10_three_quarters_pow2(q) : floor_log10_pow2(q);
     int h = q + floor_log2_pow10(-k) + 1;
@@ -248,6 +270,18 @@ static __attribute__((noinline)) dec10 shortest_general(uint64_t c, int q, int l
     return choose(vbl, vb, vbr, (c & 1) == 0, k);
 }
 
+/* shortest_general_digits as s 10^k with 17 digits, 10^16 <= s < 10^17 (the same value):
+ * the form shortest returns. */
+static __attribute__((noinline)) dec10 shortest_general(uint64_t c, int q, int lower_closer,
+                                                         double v)
+{
+    dec10 d = shortest_general_digits(c, q, lower_closer, v);
+    int pad = 17 - decimal_length(d.s);
+    d.s *= POW10_U64[pad];
+    d.k -= pad;
+    return d;
+}
+
 /* Shortest decimal of the positive normal double v = c 2^q when v is not a power of two
  * (equal neighbour distances), with one product. round_to_odd would multiply g by
  * cb -+ d (cb = 4c 2^h, d = 2^(h+1)), and g (cb -+ d) / 2^128 = P -+ W exactly, with
@@ -260,7 +294,8 @@ static __attribute__((noinline)) dec10 shortest_general(uint64_t c, int q, int l
  * (U - e / 32, U + 33 e). With fraction words fl and fr, the true bounds are strictly
  * between their computed integer part and the next integer (known floor, no integer) when
  * fl >= 33 and 1 <= fr <= 2^64 - 33, and the value when its fraction word is nonzero; the
- * rest (bounds or value on or very near the decimal grid) goes to shortest_general. */
+ * rest (bounds or value on or very near the decimal grid) goes to shortest_general. The
+ * result s 10^k has 10^15 <= s < 10^17 (choose_fast, shortest_general). */
 static inline __attribute__((always_inline)) dec10 shortest(uint64_t c, int q, double v)
 {
     /* floor_log10_pow2 and floor_log2_pow10 in 64 bits, so that the index needs no
@@ -270,11 +305,13 @@ static inline __attribute__((always_inline)) dec10 shortest(uint64_t c, int q, d
     assert(1 <= h && h <= 4); /* so c << (h + 2) < 2^59 */
     const uint64_t *g = POW10_G[-k - POW10_MIN];
     uint64_t d = (uint64_t)2 << h;
-    /* P: the top 128 bits of the 192-bit g cb, cb = 4c 2^h (the low word of g[1] cb
-     * dropped), as one 128-bit sum, which GCC makes an add with carry */
+    /* P = nb + fb 2^-64: the top 128 bits of the 192-bit g cb, cb = 4c 2^h (the low word
+     * of g[1] cb dropped), the carry by hand (a 128-bit sum makes GCC spill to memory) */
     uint64_t cb = c * 2 * d;
-    u128 pb = (u128)g[0] * cb + (uint64_t)(((u128)g[1] * cb) >> 64);
-    uint64_t nb = (uint64_t)(pb >> 64), fb = (uint64_t)pb;
+    u128 p0 = (u128)g[0] * cb;
+    uint64_t p1 = (uint64_t)(((u128)g[1] * cb) >> 64);
+    uint64_t fb = (uint64_t)p0 + p1;
+    uint64_t nb = (uint64_t)(p0 >> 64) + (uint64_t)(fb < p1);
     /* the half width g[0] d / 2^64 in 64.64 fixed point, exact */
     u128 w = (u128)g[0] * d;
     uint64_t dn = (uint64_t)(w >> 64), df = (uint64_t)w;
@@ -324,15 +361,6 @@ static inline __attribute__((always_inline)) void store8(char *dst, uint64_t w)
     memcpy(dst, &w, 8);
 }
 
-static const uint64_t POW10_U64[18] = {
-    UINT64_C(1), UINT64_C(10), UINT64_C(100), UINT64_C(1000), UINT64_C(10000),
-    UINT64_C(100000), UINT64_C(1000000), UINT64_C(10000000), UINT64_C(100000000),
-    UINT64_C(1000000000), UINT64_C(10000000000), UINT64_C(100000000000),
-    UINT64_C(1000000000000), UINT64_C(10000000000000), UINT64_C(100000000000000),
-    UINT64_C(1000000000000000), UINT64_C(10000000000000000),
-    UINT64_C(100000000000000000),
-};
-
 /* The eight decimal digits of x < 10^8, leading zeros included, as values 0..9 one per
  * byte, the first digit in the lowest byte. Each step splits every lane in two at once:
  * x / 10^4 and x % 10^4 into 32-bit lanes, then / 100 into 16-bit lanes and / 10 into
@@ -348,17 +376,6 @@ static inline __attribute__((always_inline)) uint64_t digit_block(uint32_t x)
     q = ((v * 103) >> 10) & UINT64_C(0x000f000f000f000f);
     v = q | ((v - q * 10) << 8);
     return v;
-}
-
-/* Number of decimal digits of 1 <= s < 10^17. */
-static inline __attribute__((always_inline)) int decimal_length(uint64_t s)
-{
-    assert(s >= 1 && s < POW10_U64[17]);
-    /* s has bits bits, so floor(log10 s) is t - 1 or t for t = floor(bits log10 2), which
-     * bits 1233 >> 12 is for bits <= 64 (1233 / 4096 is just below log10 2) */
-    int bits = 64 - __builtin_clzll(s);
-    int t = (bits * 1233) >> 12;
-    return t + (s >= POW10_U64[t]);
 }
 
 #ifdef NUMFMT_SSE2
@@ -390,7 +407,7 @@ static inline __attribute__((always_inline)) digits16 make_digits16(uint32_t a, 
     x = _mm_or_si128(q, _mm_slli_epi16(r, 8)); /* the digits, one a byte */
     unsigned zero = (unsigned)_mm_movemask_epi8(_mm_cmpeq_epi8(x, _mm_setzero_si128()));
     /* the nonzero digits' mask, shifted up one over a marker bit */
-    *n1 = 32 - __builtin_clz(((zero ^ 0xffffu) << 1) | 1u);
+    *n1 = 1 + (31 ^ __builtin_clz(((zero ^ 0xffffu) << 1) | 1u)); /* 31 ^ clz is bsr */
     return _mm_add_epi8(x, _mm_set1_epi8('0'));
 }
 
@@ -418,7 +435,7 @@ static const union {
 }};
 
 /* d with its bytes from i on (0 <= i <= 15) moved up one place, the last one dropped:
- * room for a character at byte i (which keeps d[i - 1], or d[0] when i is 0). */
+ * room for a character at byte i (which holds d[i - 1], or a zero byte when i is 0). */
 static inline __attribute__((always_inline)) digits16 open_gap(digits16 d, int i)
 {
     assert(i >= 0 && i <= 15);
@@ -465,25 +482,16 @@ static inline __attribute__((always_inline)) uint64_t exponent_text(int e, int *
     return (uint64_t)'e' | (uint64_t)(e < 0 ? '-' : '+') << 8 | dig << 16;
 }
 
-/* Lays out s 10^k (1 <= s < 10^17) as Number::toString (ECMA-262 6.1.6.1.20) does, with a
- * minus sign when negative, and returns the length of the NUL-terminated text. The digits
- * are made left-aligned, m = s 10^(17 - len) with 10^16 <= m < 10^17: the first digit and
- * 16 more, those past the significant ones being '0', so the layouts below take them
- * from registers at fixed offsets and only store. Every store ends by out + 27. */
-static inline __attribute__((always_inline)) size_t format_decimal(uint64_t s, int k,
-                                                                   int negative, char *out)
+/* Lays out the decimal 0.D 10^point, D the 17 digits of m (10^16 <= m < 10^17), as
+ * Number::toString (ECMA-262 6.1.6.1.20) does, with a minus sign when negative, then the
+ * byte end (the NUL, or api_fmt_doubles' comma), and returns the length before end. m's
+ * first digit and 16 more are made, those past the significant ones being '0', so the
+ * layouts below take them from registers at fixed offsets and only store. Every store
+ * ends by out + 27. */
+static inline __attribute__((always_inline)) size_t format_m(uint64_t m, int point,
+                                                             int negative, char end, char *out)
 {
-    /* the common 16 or 17 digits without a table lookup on the digits' path */
-    int len;
-    uint64_t m;
-    int ge17 = s >= POW10_U64[16];
-    if (__builtin_expect(s >= POW10_U64[15], 1)) {
-        len = 16 + ge17;
-        m = ge17 ? s : s * 10;
-    } else {
-        len = decimal_length(s);
-        m = s * POW10_U64[17 - len];
-    }
+    assert(m >= POW10_U64[16] && m < POW10_U64[17]);
     /* m = first 10^16 + a 10^8 + b, the two divisions side by side */
     uint64_t hi = m / 100000000;
     uint32_t b = (uint32_t)(m - hi * 100000000);
@@ -491,28 +499,30 @@ static inline __attribute__((always_inline)) size_t format_decimal(uint64_t s, i
     uint32_t a = (uint32_t)hi - first * 100000000;
     int n; /* significant digits: the first and d[0..n - 1) */
     digits16 d = make_digits16(a, b, &n);
-    int point = len + k; /* the value is 0.ddd 10^point */
     char c0 = (char)('0' + first);
 
     char *p = out + negative;
     size_t total;
     out[0] = '-'; /* overwritten by the digits when not negative */
-    if (n <= point && point <= 21) {
-        /* the 17 digits, then zeros to the point */
+    /* each test one unsigned comparison; given 1 <= n <= 17 the four ranges of point are
+     * disjoint and cover every int */
+    if ((unsigned)(point - n) <= (unsigned)(21 - n)) {
+        /* n <= point <= 21: the 17 digits, then zeros to the point */
         p[0] = c0;
         store_digits16(p + 1, d);
         store8(p + 17, ASCII_ZEROS); /* ends by out + 26 */
         total = (size_t)point;
-    } else if (0 < point && point <= 21) {
-        /* the first point digits "." the rest, point < n <= 17: d[0..point - 1), the point,
-         * then d[point - 1..16); the gap drops d[15], stored first one place further */
+    } else if ((unsigned)(point - 1) < 21u) {
+        /* 0 < point < n (not the case above): the first point digits "." the rest:
+         * d[0..point - 1), the point, then d[point - 1..16); the gap drops d[15], stored
+         * first one place further */
         p[0] = c0;
         store_digits16(p + 2, d); /* ends by out + 19 */
         store_digits16(p + 1, open_gap(d, point - 1));
         p[point] = '.';
         total = (size_t)n + 1;
-    } else if (-6 < point && point <= 0) {
-        /* "0.", -point zeros, the digits */
+    } else if ((unsigned)(point + 5) <= 5u) {
+        /* -6 < point <= 0: "0.", -point zeros, the digits */
         memcpy(p, "0.000000", 8);
         p[2 - point] = c0;
         store_digits16(p + 3 - point, d); /* ends by out + 1 + 3 + 5 + 16 */
@@ -530,21 +540,31 @@ static inline __attribute__((always_inline)) size_t format_decimal(uint64_t s, i
     }
     total += (size_t)negative;
     assert(total < API_FMT_DOUBLE_MAX);
-    out[total] = '\0';
+    out[total] = end;
     return total;
+}
+
+/* format_m for s 10^k with 1 <= s < 10^17: m = s 10^(17 - len) for the len digits of s. */
+static inline __attribute__((always_inline)) size_t format_decimal(uint64_t s, int k,
+                                                                   int negative, char end,
+                                                                   char *out)
+{
+    int len = decimal_length(s);
+    return format_m(s * POW10_U64[17 - len], len + k, negative, end, out);
 }
 
 /* format_decimal out of line, for format_small's rare exponent layout. */
 static __attribute__((noinline)) size_t format_exponent(uint64_t s, int k, int negative,
-                                                        char *out)
+                                                        char end, char *out)
 {
-    return format_decimal(s, k, negative, out);
+    return format_decimal(s, k, negative, end, out);
 }
 
 /* format_decimal for s < 10^8 (integers, short decimals): the digits stay in one register
  * word, so every store comes straight from registers. */
 static inline __attribute__((always_inline)) size_t format_small(uint64_t s, int k,
-                                                                 int negative, char *out)
+                                                                 int negative, char end,
+                                                                 char *out)
 {
     assert(s >= 1 && s < 100000000);
     int len = decimal_length(s);
@@ -563,7 +583,7 @@ static inline __attribute__((always_inline)) size_t format_small(uint64_t s, int
         total = (size_t)point;
     } else if (0 < point && point <= 21) {
         /* point < n <= 8: the fraction is d shifted by point bytes (its n - point
-         * characters; what the shift brings in lies past the NUL) */
+         * characters; what the shift brings in lies past the end byte) */
         store8(p, d);
         p[point] = '.';
         store8(p + point + 1, d >> (8 * point));
@@ -573,20 +593,25 @@ static inline __attribute__((always_inline)) size_t format_small(uint64_t s, int
         store8(p + 2 - point, d); /* ends by out + 16 */
         total = (size_t)(2 - point + n);
     } else {
-        return format_exponent(s, k, negative, out);
+        return format_exponent(s, k, negative, end, out);
     }
     total += (size_t)negative;
-    out[total] = '\0';
+    out[total] = end;
     return total;
 }
 
 /* What to_decimal makes of a double: s 10^k with its sign, or for s = 0 zero (k = 0) or a
- * non-finite value (k = 1). */
+ * non-finite value (k = 1). A Schubfach result comes with 17 digits, 10^16 <= s < 10^17,
+ * and the shortcuts' with fewer (s < 2^53 < 10^16), so that layout tells the common case
+ * by one comparison. */
 typedef struct number {
     uint64_t s;
     int k;
     int negative;
 } number;
+
+/* The factor that takes 10^15 <= s < 10^17 to 17 digits, by whether s >= 10^16. */
+static const uint64_t WIDEN17[2] = {10, 1};
 
 /* The decimal of x: the integer and (when try_short is set) short-decimal shortcuts of
  * the file comment, then the Schubfach search. *hits counts the short-decimal hits. The
@@ -630,30 +655,35 @@ static inline __attribute__((always_inline)) number to_decimal(double x, int try
         d = shortest_general(c, q, frac == 0 && bexp > 1, fabs(x)); /* a power of two */
     else
         d = shortest(c, q, fabs(x));
-    r.s = d.s;
-    r.k = d.k;
+    /* 10^15 <= d.s < 10^17 (shortest): 17 digits by one factor of ten at most, by a
+     * multiply rather than a branch (which one is close to random for noise) */
+    int ge17 = d.s >= POW10_U64[16];
+    r.s = d.s * WIDEN17[ge17];
+    r.k = d.k - 1 + ge17;
     return r;
 }
 
-/* Writes the text of r (to_decimal) at out, NUL-terminated, within API_FMT_DOUBLE_MAX
- * bytes (each layout's stores are noted there), and returns its length. */
-static inline __attribute__((always_inline)) size_t layout(number r, char *out)
+/* Writes the text of r (to_decimal) at out followed by the byte end (the NUL, or the comma
+ * of api_fmt_doubles), within API_FMT_DOUBLE_MAX bytes (each layout's stores are noted
+ * there), and returns the length before end. */
+static inline __attribute__((always_inline)) size_t layout(number r, char end, char *out)
 {
+    if (__builtin_expect(r.s >= POW10_U64[16], 1))
+        return format_m(r.s, r.k + 17, r.negative, end, out);
     if (__builtin_expect(r.s == 0, 0)) {
         if (r.k != 0) {
-            memcpy(out, "null", 5);
+            memcpy(out, "null", 4);
+            out[4] = end;
             return 4;
         }
-        if (r.negative) {
-            memcpy(out, "-0", 3);
-            return 2;
-        }
-        memcpy(out, "0", 2);
-        return 1;
+        out[0] = '-';
+        out[r.negative] = '0';
+        out[r.negative + 1] = end;
+        return 1 + (size_t)r.negative;
     }
     if (r.s < 100000000)
-        return format_small(r.s, r.k, r.negative, out);
-    return format_decimal(r.s, r.k, r.negative, out);
+        return format_small(r.s, r.k, r.negative, end, out);
+    return format_decimal(r.s, r.k, r.negative, end, out);
 }
 
 /* Writes the shortest round-trip decimal of x in the JavaScript layout; "null" for a
@@ -661,7 +691,13 @@ static inline __attribute__((always_inline)) size_t layout(number r, char *out)
 size_t api_fmt_double(double x, char *out)
 {
     unsigned hits = 0;
-    return layout(to_decimal(x, 1, &hits), out);
+    return layout(to_decimal(x, 1, &hits), '\0', out);
+}
+
+/* layout out of line, for api_fmt_doubles' last call. */
+static __attribute__((noinline)) size_t layout_call(number r, char end, char *out)
+{
+    return layout(r, end, out);
 }
 
 /* Numbers per block of api_fmt_doubles. */
@@ -669,37 +705,36 @@ size_t api_fmt_double(double x, char *out)
 
 /* Writes x[0], x[stride], ... (n values) as api_fmt_double does, with commas between, into
  * out (room for API_FMT_DOUBLES_MAX(n) bytes). Returns the length, not NUL-terminated.
- * Cannot fail; thread-safe. It works a block at a time: first the decimals of the block,
- * which are independent of each other and so overlap in the processor, then their text,
- * where each number's place depends on the previous length. Arrays tend to be all short
- * decimals (time grids) or all long ones (responses), so the short-decimal shortcut is
- * tried on a whole block after a block with a hit, and else only on a block's first
- * number. */
+ * Cannot fail; thread-safe. The decimal of each number is made before the text of the
+ * number ahead of it is laid out, so that in the instruction stream the two, which are
+ * independent (the place of a text depends on the lengths before it, the decimal on
+ * nothing), are adjacent and overlap in the processor; the decimal waits in registers.
+ * Arrays tend to be all short decimals (time grids) or all long ones (responses), so the
+ * short-decimal shortcut is tried on a whole block of FMT_BLOCK numbers after a block
+ * with a hit, and else only on a block's first number. */
 size_t api_fmt_doubles(const double *x, size_t n, size_t stride, char *out)
 {
     char *p = out;
-    unsigned hits = 1;
+    unsigned hits = 0, block_hits = 1;
     assert(stride >= 1);
-    for (size_t i = 0; i < n; i += FMT_BLOCK) {
-        number r[FMT_BLOCK];
-        size_t m = n - i < FMT_BLOCK ? n - i : FMT_BLOCK;
-        const double *xi = x + i * stride;
-        if (hits != 0) {
+    if (n == 0)
+        return 0;
+    number r = to_decimal(x[0], 1, &hits); /* the decimal not yet laid out */
+    for (size_t i = 1; i < n; i++) {
+        int try_short = block_hits != 0;
+        if (i % FMT_BLOCK == 0) {
+            block_hits = hits;
             hits = 0;
-            for (size_t j = 0; j < m; j++)
-                r[j] = to_decimal(xi[j * stride], 1, &hits);
-        } else {
-            r[0] = to_decimal(xi[0], 1, &hits);
-            for (size_t j = 1; j < m; j++)
-                r[j] = to_decimal(xi[j * stride], 0, &hits);
+            try_short = 1;
         }
-        /* a comma after every number, the last one dropped at the end: each number's text
-         * ends by its start + API_FMT_DOUBLE_MAX, which for the last one is within
+        number next = to_decimal(x[i * stride], try_short, &hits);
+        /* each number with its comma in place of layout's NUL: each number's text and
+         * comma end by its start + API_FMT_DOUBLE_MAX, which for the last one is within
          * API_FMT_DOUBLES_MAX(n) */
-        for (size_t j = 0; j < m; j++) {
-            p += layout(r[j], p);
-            *p++ = ',';
-        }
+        p += layout(r, ',', p) + 1;
+        r = next;
     }
-    return n == 0 ? 0 : (size_t)(p - out) - 1;
+    /* the last number, its comma past the length */
+    p += layout_call(r, ',', p);
+    return (size_t)(p - out);
 }

@@ -800,6 +800,12 @@ START_TEST(test_oracle_decimal_multiples)
                 if (q <= 0 && q > -53 && (c & ((UINT64_C(1) << -q) - 1)) == 0)
                     continue; /* an integer below 2^53: its own shortcut */
                 dec10 a = shortest(c, q, y[j]), b = shortest_general(c, q, 0, y[j]);
+                /* the same decimal, compared with 17 digits (the two may write it with
+                 * a trailing zero or not) */
+                for (; a.s < UINT64_C(10000000000000000); a.k--)
+                    a.s *= 10;
+                for (; b.s < UINT64_C(10000000000000000); b.k--)
+                    b.s *= 10;
                 ck_assert_msg(a.s == b.s && a.k == b.k, "%.17g: inline %llu e%d, exact %llu e%d",
                               y[j], (unsigned long long)a.s, a.k, (unsigned long long)b.s,
                               b.k);
