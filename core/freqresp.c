@@ -27,6 +27,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/freqresp_internal.h"
 #include "core/lowfreq.h"
 
 struct core_freqresp_plan {
@@ -371,21 +372,27 @@ static int modulus_within(double re, double im, double tiny)
     return hypot(re, im) <= tiny;
 }
 
-/* Shared start of the Hessenberg solves: writes row 0 of sI - H into r and returns the
- * threshold under which a pivot counts as zero, eps (|s| + |H|); |s| is exactly hypot's value
- * on the axes, where the response is evaluated. */
+/* The threshold under which a pivot counts as zero, eps (|s| + |H|); |s| is exactly hypot's
+ * value on the axes, where the response is evaluated. */
+static double pivot_threshold(const core_freqresp_plan *plan, double s_re, double s_im)
+{
+    double s_abs = s_re == 0.0 ? fabs(s_im) : s_im == 0.0 ? fabs(s_re) : hypot(s_re, s_im);
+    return DBL_EPSILON * (s_abs + plan->hnorm);
+}
+
+/* Shared start of the Hessenberg solves: writes row 0 of sI - H into r and returns
+ * pivot_threshold. */
 static double first_row(const core_freqresp_plan *plan, double s_re, double s_im,
                         double *r_re, double *r_im)
 {
     const double *h = plan->h;
-    double s_abs = s_re == 0.0 ? fabs(s_im) : s_im == 0.0 ? fabs(s_re) : hypot(s_re, s_im);
     for (int j = 0; j < plan->n; j++) {
         r_re[j] = -h[j];
         r_im[j] = 0.0;
     }
     r_re[0] += s_re;
     r_im[0] += s_im;
-    return DBL_EPSILON * (s_abs + plan->hnorm);
+    return pivot_threshold(plan, s_re, s_im);
 }
 
 static int solve_hessenberg(core_freqresp_plan *plan, double s_re, double s_im)
@@ -611,8 +618,7 @@ static int eval_siso_order2(const core_freqresp_plan *plan, double s_re, double 
                             double complex *H)
 {
     const double *h = plan->h, *bt = plan->bt, *ct = plan->ct;
-    double s_abs = s_re == 0.0 ? fabs(s_im) : s_im == 0.0 ? fabs(s_re) : hypot(s_re, s_im);
-    double tiny = DBL_EPSILON * (s_abs + plan->hnorm);
+    double tiny = pivot_threshold(plan, s_re, s_im);
     int singular = 0;
     double r0_re = -h[0] + s_re, r0_im = 0.0 + s_im; /* row 0 of sI - H */
     double r1_re = -h[1], r1_im = 0.0;
@@ -707,6 +713,141 @@ int core_freqresp_eval(core_freqresp_plan *plan, double complex s, double comple
     return CORE_OK;
 }
 
+/* The batch path of core_freqresp (core/freqresp_batch.h): several frequencies per call, one
+ * per SIMD lane, the same bits as core_freqresp_eval for each. The Hessenberg matrix, Bt, Ct
+ * and D are shared by the lanes, so each entry is loaded once per group instead of once per
+ * frequency, and the independent divisions of the lanes go through one vector division. x86-64
+ * with GCC or clang: SSE2 (the baseline, 2 lanes) and AVX2 (4 lanes, chosen at run time); no
+ * FMA anywhere (a fused multiply-add rounds once where the scalar code rounds twice). */
+#if defined(__x86_64__) && defined(__GNUC__)
+#define FREQRESP_BATCH 1
+#include <immintrin.h>
+
+typedef double v2d __attribute__((vector_size(16)));
+typedef int64_t m2i __attribute__((vector_size(16)));
+typedef double v4d __attribute__((vector_size(32)));
+typedef int64_t m4i __attribute__((vector_size(32)));
+
+#define BW 2
+#define BV v2d
+#define BM m2i
+#define BFN(name) name##_w2
+#define BATTR
+#define BSPLAT(x) ((v2d){(x), (x)})
+#define BANY(m) _mm_movemask_pd((__m128d)(m))
+#include "core/freqresp_batch.h"
+#undef BW
+#undef BV
+#undef BM
+#undef BFN
+#undef BATTR
+#undef BSPLAT
+#undef BANY
+
+#define BW 4
+#define BV v4d
+#define BM m4i
+#define BFN(name) name##_w4
+#define BATTR __attribute__((target("avx2")))
+#define BSPLAT(x) ((v4d){(x), (x), (x), (x)})
+#define BANY(m) _mm256_movemask_pd((__m256d)(m))
+#include "core/freqresp_batch.h"
+#undef BW
+#undef BV
+#undef BM
+#undef BFN
+#undef BATTR
+#undef BSPLAT
+#undef BANY
+
+static int cpu_has_avx2(void)
+{
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2") != 0;
+}
+#else
+#define FREQRESP_BATCH 0
+#endif
+
+/* Width forced by core_freqresp_force_width (0: automatic). */
+static int forced_width = 0;
+
+int core_freqresp_force_width(int width)
+{
+    int ok = width == 0 || width == 1;
+#if FREQRESP_BATCH
+    ok = ok || width == 2 || (width == 4 && cpu_has_avx2());
+#endif
+    if (!ok)
+        return CORE_EINVAL;
+    forced_width = width;
+    return CORE_OK;
+}
+
+/* Frequencies per batch for plan: 1 (no batch path) unless single-input with states. */
+static int batch_width(const core_freqresp_plan *plan)
+{
+    if (plan->m != 1 || plan->n == 0)
+        return 1;
+#if FREQRESP_BATCH
+    if (forced_width != 0)
+        return forced_width;
+    return cpu_has_avx2() ? 4 : 2;
+#else
+    return 1;
+#endif
+}
+
+/* One group of width frequencies w[0..width-1] into H[c * stride + l] by the batch path;
+ * ws: the workspace of batch_siso (unused for order 2). Returns 0, or -1 when the group must
+ * be redone by core_freqresp_eval. */
+static int eval_batch(const core_freqresp_plan *plan, int width, const double *w, void *ws,
+                      double complex *H, size_t stride)
+{
+#if FREQRESP_BATCH
+    if (width == 4)
+        return plan->n == 2 ? batch_order2_w4(plan, 0.0, w, H, stride)
+                            : batch_siso_w4(plan, 0.0, w, ws, H, stride);
+    if (width == 2)
+        return plan->n == 2 ? batch_order2_w2(plan, 0.0, w, H, stride)
+                            : batch_siso_w2(plan, 0.0, w, ws, H, stride);
+#endif
+    (void)plan, (void)w, (void)ws, (void)H, (void)stride;
+    return -1;
+}
+
+/* Workspace of eval_batch for plan at width (NULL when none is needed, or when the
+ * allocation fails: then *width is set to 1, the scalar path, which gives the same bits).
+ * Freed with free(). */
+static void *batch_workspace(const core_freqresp_plan *plan, int *width)
+{
+    if (*width == 1 || plan->n == 2)
+        return NULL;
+    size_t n = (size_t)plan->n;
+    size_t bytes = (n * (n + 1) + 4 * n) * (size_t)*width * sizeof(double);
+    bytes = (bytes + 63) / 64 * 64;
+    void *ws = aligned_alloc(64, bytes);
+    if (ws == NULL)
+        *width = 1;
+    return ws;
+}
+
+/* Frequency k of core_freqresp by core_freqresp_eval into the channel-major H (nw
+ * frequencies per channel). Returns 1 when it hit a pole, 0 otherwise. */
+static int eval_one(core_freqresp_plan *plan, const double *w, size_t nw, size_t k,
+                    double complex *H)
+{
+    size_t pm = (size_t)plan->p * (size_t)plan->m;
+    int bad = 0;
+    if (pm == 1) /* one channel: channel-major is the order of the frequencies */
+        return core_freqresp_eval(plan, CMPLX(0.0, w[k]), &H[k]) != CORE_OK;
+    if (core_freqresp_eval(plan, CMPLX(0.0, w[k]), plan->point) != CORE_OK)
+        bad = 1;
+    for (size_t c = 0; c < pm; c++)
+        H[c * nw + k] = plan->point[c];
+    return bad;
+}
+
 int core_freqresp(const core_ss *sys, const double *w, size_t nw, double complex *H,
                   size_t *nonfinite, const core_ctl *ctl)
 {
@@ -718,29 +859,36 @@ int core_freqresp(const core_ss *sys, const double *w, size_t nw, double complex
     int err = core_freqresp_plan_new(sys, &plan);
     if (err != CORE_OK)
         return err;
-    size_t pm = (size_t)sys->p * (size_t)sys->m;
-    double complex *point = plan->point;
-    size_t bad = 0;
-    for (size_t k = 0; k < nw; k++) {
+    size_t bad = 0, k = 0;
+    /* Groups of width frequencies through the batch path (width divides 1024, so the poll
+     * at frequency k = 1023 mod 1024 comes before the group that ends there, with the
+     * progress of the scalar loop), then the rest one by one. */
+    int width = batch_width(plan);
+    void *ws = batch_workspace(plan, &width);
+    for (; width > 1 && nw - k >= (size_t)width; k += (size_t)width) {
+        size_t last = k + (size_t)width - 1;
+        if ((last & 1023) == 1023 && core_ctl_poll(ctl, (double)last / (double)nw)) {
+            err = CORE_ECANCELED;
+            goto free_ws;
+        }
+        if (eval_batch(plan, width, w + k, ws, H + k, nw) == 0)
+            continue;
+        /* a singular lane, a NaN, ...: the group again, one frequency at a time */
+        for (size_t g = k; g <= last; g++)
+            bad += eval_one(plan, w, nw, g, H);
+    }
+    for (; k < nw; k++) {
         if ((k & 1023) == 1023 && core_ctl_poll(ctl, (double)k / (double)nw)) {
             err = CORE_ECANCELED;
-            goto free_plan;
+            goto free_ws;
         }
-        if (pm == 1) {
-            /* one channel: channel-major is the order of the frequencies */
-            if (core_freqresp_eval(plan, CMPLX(0.0, w[k]), &H[k]) != CORE_OK)
-                bad++;
-            continue;
-        }
-        if (core_freqresp_eval(plan, CMPLX(0.0, w[k]), point) != CORE_OK)
-            bad++;
-        for (size_t c = 0; c < pm; c++)
-            H[c * nw + k] = point[c];
+        bad += eval_one(plan, w, nw, k, H);
     }
     if (nonfinite != NULL)
         *nonfinite = bad;
     err = CORE_OK;
-free_plan:
+free_ws:
+    free(ws);
     core_freqresp_plan_free(plan);
     return err;
 }
