@@ -16,7 +16,11 @@
  * n <= 2 skips the Hessenberg reduction (there is nothing to reduce); LAPACK's reduction is
  * called without workspace queries for n <= 32; single-input models use an elimination
  * without the loops over right-hand sides, and order 2 a written-out one; hypot() is called
- * only where |re| and |im| do not decide a comparison on their own. */
+ * only where |re| and |im| do not decide a comparison on their own.
+ *
+ * For single-input models core_freqresp evaluates 2 or 4 frequencies at once, one per SIMD
+ * lane (core/freqresp_batch.h), with the scalar path's operations in the same order in every
+ * lane: the same bits as core_freqresp_eval, frequency by frequency. */
 #include "core/freqresp.h"
 
 #include <assert.h>
@@ -865,6 +869,7 @@ int core_freqresp(const core_ss *sys, const double *w, size_t nw, double complex
      * progress of the scalar loop), then the rest one by one. */
     int width = batch_width(plan);
     void *ws = batch_workspace(plan, &width);
+    assert(width >= 1 && 1024 % width == 0);
     for (; width > 1 && nw - k >= (size_t)width; k += (size_t)width) {
         size_t last = k + (size_t)width - 1;
         if ((last & 1023) == 1023 && core_ctl_poll(ctl, (double)last / (double)nw)) {
