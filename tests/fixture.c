@@ -1,5 +1,6 @@
 #include "tests/fixture.h"
 
+#include <dirent.h>
 #include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -72,7 +73,7 @@ char *fixture_read(const char *name, size_t *len)
     return buf;
 }
 
-DIR *json_test_suite_open(const char *who, char *dir, size_t dirsz)
+static DIR *json_test_suite_open(const char *who, char *dir, size_t dirsz)
 {
     const char *src = getenv("LTI_SOURCE");
     const char *const rel[] = {"/../shared/data/JSONTestSuite/test_parsing",
@@ -89,6 +90,60 @@ DIR *json_test_suite_open(const char *who, char *dir, size_t dirsz)
     if (d == NULL)
         printf("%s: JSONTestSuite corpus not found under %s, skipped\n", who, src);
     return d;
+}
+
+static int by_name(const void *a, const void *b)
+{
+    return strcmp(*(char *const *)a, *(char *const *)b);
+}
+
+static int is_json_name(const char *name)
+{
+    size_t n = strlen(name);
+    return name[0] != '.' && n > 5 && strcmp(name + n - 5, ".json") == 0;
+}
+
+int json_test_suite_each(const char *who, json_corpus_fn *each, void *user)
+{
+    char dir[4096];
+    DIR *d = json_test_suite_open(who, dir, sizeof dir);
+    if (d == NULL)
+        return -1;
+    size_t count = 0, cap = 512;
+    char **names = malloc(cap * sizeof *names);
+    if (names == NULL)
+        die("out of memory", dir);
+    struct dirent *e;
+    while ((e = readdir(d)) != NULL) {
+        if (!is_json_name(e->d_name))
+            continue;
+        if (count == cap) {
+            cap *= 2;
+            char **grown = realloc(names, cap * sizeof *names);
+            if (grown == NULL)
+                die("out of memory", dir);
+            names = grown;
+        }
+        names[count] = strdup(e->d_name);
+        if (names[count] == NULL)
+            die("out of memory", dir);
+        count++;
+    }
+    closedir(d);
+    qsort(names, count, sizeof *names, by_name);
+    for (size_t i = 0; i < count; i++) {
+        char path[8192];
+        size_t len = 0;
+        snprintf(path, sizeof path, "%s/%s", dir, names[i]);
+        char *bytes = file_read(path, &len);
+        if (bytes == NULL)
+            die("cannot read", path);
+        each(names[i], bytes, len, user);
+        free(bytes);
+        free(names[i]);
+    }
+    free(names);
+    return (int)count;
 }
 
 double *fixture_numbers(const char *name, size_t *n)

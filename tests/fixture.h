@@ -5,7 +5,6 @@
 #ifndef LTI_TESTS_FIXTURE_H
 #define LTI_TESTS_FIXTURE_H
 
-#include <dirent.h>
 #include <stddef.h>
 
 /* Returns a malloc'd path "<fixtures dir>/<name>", from the LTI_FIXTURES environment
@@ -21,11 +20,14 @@ char *fixture_read(const char *name, size_t *len);
  * read or allocated. Caller frees. */
 char *file_read(const char *path, size_t *len);
 
-/* Opens the JSONTestSuite parsing corpus, $LTI_SOURCE/../shared/data/JSONTestSuite/
- * test_parsing (or one folder further up), and stores its path in dir. When LTI_SOURCE is
- * unset or the corpus is not there, prints that who is skipped and returns NULL. The caller
- * closedir's the result. */
-DIR *json_test_suite_open(const char *who, char *dir, size_t dirsz);
+/* Calls each(name, bytes, len, user) for every file of the JSONTestSuite parsing corpus,
+ * $LTI_SOURCE/../shared/data/JSONTestSuite/test_parsing (or one folder further up), whose
+ * name ends in ".json", in the order of strcmp on the names. bytes holds the file's len
+ * bytes and a NUL past them; it is freed after the call. Returns the number of files, or -1
+ * (after printing that who is skipped) when LTI_SOURCE is unset or the corpus is not there.
+ * Aborts with a message when a listed file cannot be read. */
+typedef void json_corpus_fn(const char *name, const char *bytes, size_t len, void *user);
+int json_test_suite_each(const char *who, json_corpus_fn *each, void *user);
 
 /* Reads a fixture made of whitespace-separated numbers ("nan", "inf" allowed).
  * Returns a malloc'd array and stores the count in *n. Aborts on failure. Caller frees. */

@@ -5,7 +5,6 @@
  * malformed JSON), or the same canonical request. Each body is also checked to take the fast
  * path (or, where said, not to), so that the comparison is not between two jansson runs. */
 #include <check.h>
-#include <dirent.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -265,44 +264,38 @@ static size_t two_members(char *out, char k1, const char *v1, size_t n1, char k2
     return at;
 }
 
+typedef struct around {
+    const char *arr;
+    int count;
+} around;
+
+static void around_file(const char *name, const char *bytes, size_t len, void *user)
+{
+    around *c = user;
+    size_t alen = strlen(c->arr);
+    char *body = malloc(len + alen + 32);
+    (void)name;
+    ck_assert_ptr_nonnull(body);
+    size_t blen = two_members(body, 'a', c->arr, alen, 'b', bytes, len);
+    ck_assert_uint_ge(same_both_ways("psd", body, blen), 1);
+    blen = two_members(body, 'b', bytes, len, 'a', c->arr, alen);
+    same_both_ways("psd", body, blen);
+    free(body);
+    c->count++;
+}
+
 /* The JSONTestSuite corpus, when it is there, with a 100-number array placed before each
  * file's text ({"a":[...],"b":<file>}) and after it ({"b":<file>,"a":[...]}): the same reply
  * either way, whatever the file holds (the array before is always taken). */
 START_TEST(json_test_suite_around_arrays)
 {
-    char dir[4096];
-    DIR *d = json_test_suite_open("json_test_suite_around_arrays", dir, sizeof dir);
-    struct dirent *e;
-    char *arr;
-    int count = 0;
-
-    if (d == NULL)
-        return;
-    arr = num_array(100, ",", -1, NULL);
-    while ((e = readdir(d)) != NULL) {
-        char path[8192];
-        char *buf, *body;
-        size_t len;
-        size_t blen, alen = strlen(arr);
-
-        if (e->d_name[0] == '.' || strstr(e->d_name, ".json") == NULL)
-            continue;
-        snprintf(path, sizeof path, "%s/%s", dir, e->d_name);
-        buf = file_read(path, &len);
-        ck_assert_msg(buf != NULL, "cannot read %s", path);
-        body = malloc(len + alen + 32);
-        ck_assert_ptr_nonnull(body);
-        blen = two_members(body, 'a', arr, alen, 'b', buf, len);
-        ck_assert_uint_ge(same_both_ways("psd", body, blen), 1);
-        blen = two_members(body, 'b', buf, len, 'a', arr, alen);
-        same_both_ways("psd", body, blen);
-        free(body);
-        free(buf);
-        count++;
-    }
-    closedir(d);
+    char *arr = num_array(100, ",", -1, NULL);
+    around c = {arr, 0};
+    int files = json_test_suite_each("json_test_suite_around_arrays", around_file, &c);
     free(arr);
-    ck_assert_int_gt(count, 100);
+    if (files < 0)
+        return;
+    ck_assert_int_gt(c.count, 100);
 }
 END_TEST
 

@@ -6,7 +6,6 @@
  * expected acceptance is stated with them. Acceptance is counted, so that the comparison is
  * not between jansson and an always-declining reader. */
 #include <check.h>
-#include <dirent.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -140,35 +139,31 @@ START_TEST(depth_limit)
 }
 END_TEST
 
+typedef struct corpus_counts {
+    int files, accepted;
+} corpus_counts;
+
+/* One corpus file as it is and with its first byte dropped (check_text compares the quick
+ * reader with jansson on each). */
+static void quick_file(const char *name, const char *bytes, size_t len, void *user)
+{
+    corpus_counts *c = user;
+    (void)name;
+    c->accepted += check_text(bytes, len);
+    if (len > 1)
+        check_text(bytes + 1, len - 1);
+    c->files++;
+}
+
 /* Every file of the JSONTestSuite corpus, and each with its first byte dropped. */
 START_TEST(json_test_suite)
 {
-    char dir[4096];
-    DIR *d = json_test_suite_open("json_test_suite", dir, sizeof dir);
-    struct dirent *e;
-    int files = 0, accepted = 0;
-
-    if (d == NULL)
+    corpus_counts c = {0, 0};
+    if (json_test_suite_each("json_test_suite", quick_file, &c) < 0)
         return;
-    while ((e = readdir(d)) != NULL) {
-        char path[8192];
-        size_t len;
-        char *buf;
-        if (e->d_name[0] == '.' || strstr(e->d_name, ".json") == NULL)
-            continue;
-        snprintf(path, sizeof path, "%s/%s", dir, e->d_name);
-        buf = file_read(path, &len);
-        ck_assert_msg(buf != NULL, "cannot read %s", path);
-        accepted += check_text(buf, len);
-        if (len > 1)
-            check_text(buf + 1, len - 1);
-        free(buf);
-        files++;
-    }
-    closedir(d);
-    ck_assert_int_gt(files, 300);
+    ck_assert_int_gt(c.files, 300);
     /* the corpus's plain y_ cases (numbers, arrays, objects, ASCII strings) */
-    ck_assert_int_gt(accepted, 40);
+    ck_assert_int_gt(c.accepted, 40);
 }
 END_TEST
 

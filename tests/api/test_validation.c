@@ -3,7 +3,6 @@
  * expected statuses and paths come from API.md's contract and the field tables' documented
  * rules. */
 #include <check.h>
-#include <dirent.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -377,52 +376,41 @@ END_TEST
 /* The JSONTestSuite parsing corpus (n_: must be rejected as malformed, y_: valid JSON, which
  * is never a valid bode request). The two y_ files with duplicated keys are rejected as 400 by
  * design (JSON_REJECT_DUPLICATES). */
+typedef struct corpus_counts {
+    int n, y;
+} corpus_counts;
+
+static void validate_file(const char *name, const char *bytes, size_t len, void *user)
+{
+    corpus_counts *c = user;
+    api_call *call = NULL;
+    api_reply rep = {0};
+    int want;
+    ck_assert_int_eq(api_prepare("bode", bytes, len, NULL, &call, &rep), -1);
+    ck_assert_ptr_nonnull(rep.body);
+    if (name[0] == 'n') {
+        want = 400;
+        c->n++;
+    } else if (name[0] == 'y') {
+        want = strstr(name, "duplicated_key") != NULL ? 400 : 422;
+        c->y++;
+    } else {
+        want = 0; /* implementation-defined: 400 or 422, only no crash */
+    }
+    if (want != 0)
+        ck_assert_msg(rep.status == want, "%s: status %d, want %d", name, rep.status, want);
+    else
+        ck_assert(rep.status == 400 || rep.status == 422);
+    api_reply_free(&rep);
+}
+
 START_TEST(json_test_suite)
 {
-    char dir[4096];
-    DIR *d = json_test_suite_open("json_test_suite", dir, sizeof dir);
-    struct dirent *e;
-    int n_count = 0, y_count = 0;
-
-    if (d == NULL)
+    corpus_counts c = {0, 0};
+    if (json_test_suite_each("json_test_suite", validate_file, &c) < 0)
         return;
-    while ((e = readdir(d)) != NULL) {
-        char path[8192];
-        char *buf;
-        size_t len;
-        api_call *call = NULL;
-        api_reply rep = {0};
-        int want;
-
-        if (e->d_name[0] != 'n' && e->d_name[0] != 'y' && e->d_name[0] != 'i')
-            continue;
-        if (e->d_name[1] != '_')
-            continue;
-        snprintf(path, sizeof path, "%s/%s", dir, e->d_name);
-        buf = file_read(path, &len);
-        ck_assert_msg(buf != NULL, "cannot read %s", path);
-        ck_assert_int_eq(api_prepare("bode", buf, len, NULL, &call, &rep), -1);
-        ck_assert_ptr_nonnull(rep.body);
-        if (e->d_name[0] == 'n') {
-            want = 400;
-            n_count++;
-        } else if (e->d_name[0] == 'y') {
-            want = strstr(e->d_name, "duplicated_key") != NULL ? 400 : 422;
-            y_count++;
-        } else {
-            want = 0; /* implementation-defined: 400 or 422, only no crash */
-        }
-        if (want != 0)
-            ck_assert_msg(rep.status == want, "%s: status %d, want %d", e->d_name, rep.status,
-                          want);
-        else
-            ck_assert(rep.status == 400 || rep.status == 422);
-        api_reply_free(&rep);
-        free(buf);
-    }
-    closedir(d);
-    ck_assert_int_gt(n_count, 100);
-    ck_assert_int_gt(y_count, 50);
+    ck_assert_int_gt(c.n, 100);
+    ck_assert_int_gt(c.y, 50);
 }
 END_TEST
 

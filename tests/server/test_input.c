@@ -6,7 +6,6 @@
  * except the duplicated-key ones, 400 by design (api.c rejects duplicates); i_ files 400 or
  * 422; never a 5xx, and the daemon is still up and healthy at the end. */
 #include <check.h>
-#include <dirent.h>
 #include <jansson.h>
 #include <signal.h>
 #include <stdio.h>
@@ -56,45 +55,36 @@ static void assert_problem(const http_resp *r, const char *what)
     json_decref(p);
 }
 
+/* One corpus file POSTed as a bode request: n_ files are 400, y_ files 422 (400 for the
+ * duplicated keys, refused by design), i_ files either; always as problem+json. */
+static void post_file(const char *name, const char *bytes, size_t len, void *user)
+{
+    int *counts = user;
+    http_resp r;
+    char kind = name[0];
+    ck_assert_msg(http_request(proc.port, "POST", "/v1/bode",
+                               "Content-Type: application/json\r\n", bytes, len, 0, &r) == 0,
+                  "%s: no answer (the daemon died?)", name);
+    if (kind == 'n') {
+        ck_assert_msg(r.status == 400, "%s: %d, want 400", name, r.status);
+        counts[0]++;
+    } else if (kind == 'y') {
+        int want = strstr(name, "duplicated_key") != NULL ? 400 : 422;
+        ck_assert_msg(r.status == want, "%s: %d, want %d", name, r.status, want);
+        counts[1]++;
+    } else {
+        ck_assert_msg(r.status == 400 || r.status == 422, "%s: %d", name, r.status);
+        counts[2]++;
+    }
+    assert_problem(&r, name);
+    http_resp_free(&r);
+}
+
 START_TEST(json_test_suite_over_http)
 {
-    char path[4096];
-    DIR *d = json_test_suite_open("json_test_suite_over_http", path, sizeof path);
-    struct dirent *e;
     int counts[3] = {0, 0, 0};
-
-    if (d == NULL)
+    if (json_test_suite_each("json_test_suite_over_http", post_file, counts) < 0)
         return;
-    while ((e = readdir(d)) != NULL) {
-        char file[8192];
-        char *body;
-        size_t len = 0;
-        http_resp r;
-        char kind = e->d_name[0];
-        if ((kind != 'n' && kind != 'y' && kind != 'i') || e->d_name[1] != '_')
-            continue;
-        snprintf(file, sizeof file, "%s/%s", path, e->d_name);
-        body = file_read(file, &len);
-        ck_assert_ptr_nonnull(body);
-        ck_assert_msg(http_request(proc.port, "POST", "/v1/bode",
-                                   "Content-Type: application/json\r\n", body, len, 0, &r) == 0,
-                      "%s: no answer (the daemon died?)", e->d_name);
-        if (kind == 'n') {
-            ck_assert_msg(r.status == 400, "%s: %d, want 400", e->d_name, r.status);
-            counts[0]++;
-        } else if (kind == 'y') {
-            int want = strstr(e->d_name, "duplicated_key") != NULL ? 400 : 422;
-            ck_assert_msg(r.status == want, "%s: %d, want %d", e->d_name, r.status, want);
-            counts[1]++;
-        } else {
-            ck_assert_msg(r.status == 400 || r.status == 422, "%s: %d", e->d_name, r.status);
-            counts[2]++;
-        }
-        assert_problem(&r, e->d_name);
-        http_resp_free(&r);
-        free(body);
-    }
-    closedir(d);
     printf("json_test_suite_over_http: %d n_, %d y_, %d i_ files\n", counts[0], counts[1],
            counts[2]);
     ck_assert_int_gt(counts[0], 100);
