@@ -1826,6 +1826,9 @@ static void on_completed(void *cls, struct MHD_Connection *mc, void **con_cls,
     atomic_fetch_sub(&s->inflight, 1);
 }
 
+/* libmicrohttpd's messages: fmt is its own printf format for ap (the attribute tells the
+ * compiler so, which checks the calls it can see and stops warning about the vsnprintf). */
+__attribute__((format(printf, 2, 0)))
 static void mhd_log(void *cls, const char *fmt, va_list ap)
 {
     char msg[512];
