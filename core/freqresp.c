@@ -740,13 +740,6 @@ typedef int64_t m4i __attribute__((vector_size(32)));
 #define BSPLAT(x) ((v2d){(x), (x)})
 #define BANY(m) _mm_movemask_pd((__m128d)(m))
 #include "core/freqresp_batch.h"
-#undef BW
-#undef BV
-#undef BM
-#undef BFN
-#undef BATTR
-#undef BSPLAT
-#undef BANY
 
 #define BW 4
 #define BV v4d
@@ -756,13 +749,6 @@ typedef int64_t m4i __attribute__((vector_size(32)));
 #define BSPLAT(x) ((v4d){(x), (x), (x), (x)})
 #define BANY(m) _mm256_movemask_pd((__m256d)(m))
 #include "core/freqresp_batch.h"
-#undef BW
-#undef BV
-#undef BM
-#undef BFN
-#undef BATTR
-#undef BSPLAT
-#undef BANY
 
 static int cpu_has_avx2(void)
 {

@@ -8,7 +8,7 @@
  *   BSPLAT(x)   BV with x in every lane
  *   BANY(m)     nonzero when some lane of mask m is set
  * and the scalar helpers of core/freqresp.c in scope (exceeds_modulus, modulus_within,
- * pivot_threshold).
+ * pivot_threshold). The file undefines the seven macros at its end.
  *
  * The same bits as the scalar code, lane by lane: every value is computed by the same IEEE
  * operations on the same operands in the same order as in solve_hessenberg_siso,
@@ -276,3 +276,12 @@ static BATTR int BFN(batch_order2)(const core_freqresp_plan *plan, double s_re,
     }
     return BANY(nan) ? -1 : 0;
 }
+
+/* The width's parameters end here, so that the next inclusion can define them again. */
+#undef BW
+#undef BV
+#undef BM
+#undef BFN
+#undef BATTR
+#undef BSPLAT
+#undef BANY

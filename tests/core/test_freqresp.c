@@ -13,16 +13,13 @@
 #include "core/freqresp.h"
 #include "core/model.h"
 #include "tests/core/util_ccf.h"
+#include "tests/core/util_rng.h"
 
-/* xorshift64* (Vigna), fixed seed: uniform doubles in [-1, 1). */
+/* Uniform doubles in [-1, 1) from a fixed seed (tests/core/util_rng.h). */
 static uint64_t rng_state = 0x2545F4914F6CDD1DULL;
 static double rng_uniform(void)
 {
-    rng_state ^= rng_state >> 12;
-    rng_state ^= rng_state << 25;
-    rng_state ^= rng_state >> 27;
-    uint64_t r = rng_state * 0x2545F4914F6CDD1DULL;
-    return (double)(r >> 11) / 9007199254740992.0 * 2.0 - 1.0;
+    return util_rng_uniform(&rng_state);
 }
 
 /* A random model with A = R - (max row sum of |R| + 0.1) I (stable by Gershgorin), entries of

@@ -18,16 +18,13 @@
 #include "core/freqresp.h"
 #include "core/freqresp_internal.h"
 #include "core/model.h"
+#include "tests/core/util_rng.h"
 
-/* xorshift64* (Vigna), fixed seed: uniform doubles in [-1, 1). */
+/* Uniform doubles in [-1, 1) from a fixed seed (tests/core/util_rng.h). */
 static uint64_t rng_state = 0x7A5F3C1D2E4B6987ULL;
 static double rng_uniform(void)
 {
-    rng_state ^= rng_state >> 12;
-    rng_state ^= rng_state << 25;
-    rng_state ^= rng_state >> 27;
-    uint64_t r = rng_state * 0x2545F4914F6CDD1DULL;
-    return (double)(r >> 11) / 9007199254740992.0 * 2.0 - 1.0;
+    return util_rng_uniform(&rng_state);
 }
 
 /* The widths this build and CPU offer, from core_freqresp_force_width itself (1 always). */
