@@ -25,6 +25,7 @@ typedef struct srv_config {
     uint64_t cache_max_bytes;  /* bound of the cache (bodies) */
     size_t cache_mem_bytes;    /* bound of the in-memory hot cache in front of it; 0: none */
     int cache_write_share;     /* percent of one core the cache writer may use (1..100) */
+    size_t cache_write_queue;  /* bytes of results that may wait for the cache writer */
     int job_timeout_s;         /* a job running longer fails */
     int job_ttl_s;             /* finished jobs are deleted after this */
     int request_timeout_s;     /* a synchronous analysis running longer answers 503 */

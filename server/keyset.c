@@ -40,7 +40,7 @@ static int hexval(char c)
     return 0;
 }
 
-static uint64_t fingerprint(const char *key)
+uint64_t srv_key_fingerprint(const char *key)
 {
     uint64_t fp = 0;
     for (int i = 0; i < 16 && key[i] != '\0'; i++)
@@ -109,7 +109,7 @@ static int grow(const srv_keyset *ks, shard *sh)
 
 int srv_keyset_add(srv_keyset *ks, const char *key)
 {
-    uint64_t fp = fingerprint(key);
+    uint64_t fp = srv_key_fingerprint(key);
     shard *sh = shard_of(ks, fp);
     int rc = 0;
     pthread_mutex_lock(&sh->lock);
@@ -130,7 +130,7 @@ unlock:
 
 void srv_keyset_remove(srv_keyset *ks, const char *key)
 {
-    uint64_t fp = fingerprint(key);
+    uint64_t fp = srv_key_fingerprint(key);
     shard *sh = shard_of(ks, fp);
     pthread_mutex_lock(&sh->lock);
     if (sh->cap == 0)
@@ -160,7 +160,7 @@ int srv_keyset_maybe(srv_keyset *ks, const char *key)
 {
     if (atomic_load(&ks->disabled))
         return 1;
-    uint64_t fp = fingerprint(key);
+    uint64_t fp = srv_key_fingerprint(key);
     shard *sh = shard_of(ks, fp);
     pthread_mutex_lock(&sh->lock);
     int found = sh->cap != 0 && sh->slot[probe(ks, sh, fp)] != 0;

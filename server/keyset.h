@@ -10,6 +10,7 @@
 #define LTI_SERVER_KEYSET_H
 
 #include <stddef.h>
+#include <stdint.h>
 
 typedef struct srv_keyset srv_keyset;
 
@@ -28,5 +29,9 @@ int srv_keyset_maybe(srv_keyset *ks, const char *key);
 void srv_keyset_disable(srv_keyset *ks);
 /* Keys in the set. */
 size_t srv_keyset_count(srv_keyset *ks);
+
+/* The 64 bits of key the set keeps: its first 16 hex digits (fewer when it is shorter), never
+ * 0 (0 becomes 1). Also the fingerprint of server/seen.h. */
+uint64_t srv_key_fingerprint(const char *key);
 
 #endif

@@ -132,13 +132,16 @@ int srv_metrics_render(srv_metrics *m, const srv_gauges *g, FILE *out)
     static const char *const cache_names[SRV_CACHE_EVENTS] = {
         "ltid_cache_hits_total", "ltid_cache_misses_total", "ltid_cache_bypass_total",
         "ltid_cache_evictions_total", "ltid_cache_store_errors_total",
-        "ltid_cache_persisted_total", "ltid_cache_persist_skipped_total"};
+        "ltid_cache_persisted_total", "ltid_cache_persist_skipped_total",
+        "ltid_cache_dropped_total"};
     static const char *const cache_help[SRV_CACHE_EVENTS] = {
         "Analyses answered from the cache.", "Analyses computed and offered to the cache.",
         "Analyses computed without the cache (no-store, or no database).",
         "Cache entries evicted to keep the byte bound.", "Cache reads or writes that failed.",
         "Results written to the SQLite cache (in the background, batched).",
-        "Results kept in the memory cache only, because the SQLite writer was behind."};
+        "Results not queued for SQLite, because the SQLite writer was behind.",
+        "Of those, results not kept in memory either: quick to compute again and not "
+        "dropped recently (a repeat computes them again, then keeps them)."};
     static const char *const job_status[5] = {"queued", "running", "succeeded", "failed",
                                               "cancelled"};
     pthread_mutex_lock(&m->lock);

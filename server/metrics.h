@@ -16,7 +16,8 @@ typedef enum srv_route {
 typedef enum srv_cache_event {
     SRV_CACHE_HIT, SRV_CACHE_MISS, SRV_CACHE_BYPASS, SRV_CACHE_EVICTION, SRV_CACHE_STORE_ERROR,
     SRV_CACHE_PERSISTED,        /* results written to SQLite */
-    SRV_CACHE_PERSIST_SKIPPED,  /* results kept in memory only: the writer was behind */
+    SRV_CACHE_PERSIST_SKIPPED,  /* results not queued for SQLite: the writer was behind */
+    SRV_CACHE_DROPPED,          /* of those, results not kept in memory either */
     SRV_CACHE_EVENTS
 } srv_cache_event;
 

@@ -27,6 +27,7 @@
 #include "server/body.h"
 #include "server/headers.h"
 #include "server/keyset.h"
+#include "server/seen.h"
 #include "server/log.h"
 #include "server/memcache.h"
 #include "server/metrics.h"
@@ -51,9 +52,15 @@
  * cache's: its entries are small. */
 #define ALIAS_SHARE 16
 #define MEM_SHARDS 16
-/* Results waiting for the cache writer, at most this many bytes; beyond, a result stays in
- * the memory cache only (counted as persist_skipped): answers never wait for SQLite. */
-#define WRITE_QUEUE_BYTES ((size_t)32 << 20)
+/* Results waiting for the cache writer are bounded by --cache-write-queue (bytes); beyond,
+ * a result is not stored in SQLite (counted as persist_skipped): answers never wait for it.
+ * Such a result is kept in the memory cache when computing it took at least KEEP_COST_US of
+ * the worker's CPU time (not the wall clock: a preempted quick analysis stays quick), or
+ * when its key was dropped recently (s->dropped); otherwise it is dropped (a repeat computes
+ * it again, then keeps it). A result the writer took is kept in memory as well. */
+#define KEEP_COST_US 5000
+/* 2^DROPPED_LOG2 fingerprints of recently dropped keys (8 bytes each). */
+#define DROPPED_LOG2 16
 /* The cache writer checkpoints the WAL (outside the write mutex) past this many pages. */
 #define WRITER_CHECKPOINT_PAGES 1000
 /* At most this many results per write transaction: short, since the writer holds the write
@@ -104,6 +111,8 @@ struct srv_server {
     srv_memcache *alias;
     /* The keys stored in SQLite as far as this process knows (srv_keyset.h). */
     srv_keyset *keys;
+    /* Keys whose results were recently dropped (srv_seen.h): computed again, they are kept. */
+    srv_seen *dropped;
     worker_state *workers;   /* nworkers for pool, then njob_workers for job_pool */
     int nworkers, njob_workers;   /* workers[] also holds the cache writer's state, last */
     pthread_mutex_t running_lock;   /* guards workers[i].job_id */
@@ -686,7 +695,7 @@ static int queue_put(srv_server *s, const char *key, const char *ctype, srv_body
         return -1;
     size_t len = body->len;
     pthread_mutex_lock(&s->wq_lock);
-    int room = !s->wq_stop && s->wq_bytes + len <= WRITE_QUEUE_BYTES;
+    int room = !s->wq_stop && s->wq_bytes + len <= s->cfg->cache_write_queue;
     pthread_mutex_unlock(&s->wq_lock);
     if (!room)
         return -1;   /* checked again below: only to spare the allocation */
@@ -699,7 +708,7 @@ static int queue_put(srv_server *s, const char *key, const char *ctype, srv_body
     p->len = len;
     p->body = srv_body_ref(body);
     pthread_mutex_lock(&s->wq_lock);
-    int ok = !s->wq_stop && s->wq_bytes + len <= WRITE_QUEUE_BYTES;
+    int ok = !s->wq_stop && s->wq_bytes + len <= s->cfg->cache_write_queue;
     if (ok) {
         if (s->wq_tail != NULL)
             s->wq_tail->next = p;
@@ -914,6 +923,7 @@ static void run_analysis(srv_task *task, int worker)
         srv_metrics_cache(s->metrics, SRV_CACHE_BYPASS, 1);
     }
 
+    int64_t cpu0_us = thread_cpu_us();
     run_ctl c = {.srv = s,
                  .deadline_us = srv_monotonic_us() + (int64_t)s->cfg->request_timeout_s * 1000000};
     core_ctl ctl = {.poll = poll_run, .user = &c};
@@ -947,9 +957,20 @@ static void run_analysis(srv_task *task, int worker)
         (uint64_t)rq->rlen <= s->cfg->cache_max_bytes && !db_degraded(s, NULL, 0)) {
         /* the reply, the memory cache and the writer's queue share the one result */
         srv_body *shared = reply_share(rq);
-        if (queue_put(s, key, ctype, shared) != 0)
+        int keep = 1;
+        if (queue_put(s, key, ctype, shared) != 0) {
             srv_metrics_cache(s->metrics, SRV_CACHE_PERSIST_SKIPPED, 1);
-        remember_reply(s, rq, key, ctype, shared);
+            /* The writer is behind: keeping every such result would churn the memory cache
+             * with results asked for once (a flood of distinct requests), which costs more
+             * than computing a quick one again. */
+            keep = thread_cpu_us() - cpu0_us >= KEEP_COST_US || srv_seen_check(s->dropped, key);
+            if (!keep) {
+                srv_seen_mark(s->dropped, key);
+                srv_metrics_cache(s->metrics, SRV_CACHE_DROPPED, 1);
+            }
+        }
+        if (keep)
+            remember_reply(s, rq, key, ctype, shared);
         rq->xcache = "miss";
         srv_metrics_cache(s->metrics, SRV_CACHE_MISS, 1);
     } else if (st != NULL) {
@@ -1964,7 +1985,8 @@ int srv_server_start(const srv_config *cfg, srv_server **out, char *err, size_t 
     }
     s->workers = calloc((size_t)(nstates(s)), sizeof *s->workers);
     s->keys = srv_keyset_new();
-    if (s->metrics == NULL || s->workers == NULL || s->keys == NULL)
+    s->dropped = srv_seen_new(DROPPED_LOG2);
+    if (s->metrics == NULL || s->workers == NULL || s->keys == NULL || s->dropped == NULL)
         goto fail;
 
     /* The database first: a newer schema is a configuration error, not a degraded mode. */
@@ -2115,6 +2137,7 @@ void srv_server_free(srv_server *s)
     srv_memcache_free(s->mem);
     srv_memcache_free(s->alias);
     srv_keyset_free(s->keys);
+    srv_seen_free(s->dropped);
     pthread_cond_destroy(&s->hk_cond);
     pthread_cond_destroy(&s->wq_work);
     pthread_cond_destroy(&s->wq_idle);

@@ -101,14 +101,20 @@ static void post_problem(int port, const char *path, const char *extra, const ch
 
 /* POSTs body to /v1/bode with the extra headers; fails the running test unless it answers 200
  * with X-Cache: xcache. The response goes to *out (caller http_resp_free's it). */
-static void post_bode_cache(int port, const char *extra, const char *body, const char *xcache,
-                            http_resp *out)
+static void post_cache(int port, const char *path, const char *extra, const char *body,
+                       const char *xcache, http_resp *out)
 {
     char buf[64];
-    ck_assert_int_eq(http_post_json(port, "/v1/bode", extra, body, out), 0);
+    ck_assert_int_eq(http_post_json(port, path, extra, body, out), 0);
     ck_assert_msg(out->status == 200, "status %d: %.300s", out->status, out->body);
     ck_assert_msg(http_header(out, "X-Cache", buf, sizeof buf) != NULL, "no X-Cache");
     ck_assert_str_eq(buf, xcache);
+}
+
+static void post_bode_cache(int port, const char *extra, const char *body, const char *xcache,
+                            http_resp *out)
+{
+    post_cache(port, "/v1/bode", extra, body, xcache, out);
 }
 
 static char *job_submit(int port, const char *analysis, const char *request)
@@ -556,6 +562,52 @@ START_TEST(test_cache_persists_across_restart)
     ck_assert(metric(r.body, "ltid_cache_entries") == 3);
     http_resp_free(&r);
     http_resp_free(&a);
+    ck_assert_int_eq(stop(&s, SIGTERM), 0);
+}
+END_TEST
+
+START_TEST(test_memory_admission_when_writer_behind)
+{
+    /* Expected (docs/ltid.md "Cache"): with --cache-write-queue 0 the writer takes no result,
+     * so every miss counts in ltid_cache_persist_skipped_total and none in persisted. A
+     * result that took under 5 ms to compute (a 3-point first-order bode: microseconds) is
+     * then dropped: its repeat is a miss computed again, with the same bytes, and that one is
+     * kept (its key was dropped before), so the third request is a hit. A result that took at
+     * least 5 ms (lsim of the 150-state chain over 5,001 samples: 150^2 * 5001 = 1.1e8
+     * multiply-adds, tens of milliseconds) is kept at once: its repeat is a hit. Totals: 3
+     * misses, 2 hits, 3 skipped, 1 dropped. */
+    const char *const args[] = {"--cache-write-queue", "0", NULL};
+    server s;
+    start(&s, args);
+    int port = s.proc.port;
+    http_resp first, r;
+    post_bode_cache(port, NULL, quick_bode, "miss", &first);
+    post_bode_cache(port, NULL, quick_bode, "miss", &r);
+    ck_assert_uint_eq(r.len, first.len);
+    ck_assert_int_eq(memcmp(r.body, first.body, first.len), 0);
+    http_resp_free(&r);
+    post_bode_cache(port, NULL, quick_bode, "hit", &r);
+    ck_assert_uint_eq(r.len, first.len);
+    ck_assert_int_eq(memcmp(r.body, first.body, first.len), 0);
+    http_resp_free(&r);
+    http_resp_free(&first);
+
+    char *slow = chain_lsim_request("5");
+    post_cache(port, "/v1/lsim", NULL, slow, "miss", &first);
+    post_cache(port, "/v1/lsim", NULL, slow, "hit", &r);
+    ck_assert_uint_eq(r.len, first.len);
+    ck_assert_int_eq(memcmp(r.body, first.body, first.len), 0);
+    http_resp_free(&r);
+    http_resp_free(&first);
+    free(slow);
+
+    ck_assert_int_eq(http_get(port, "/metrics", NULL, &r), 0);
+    ck_assert(metric(r.body, "ltid_cache_misses_total") == 3);
+    ck_assert(metric(r.body, "ltid_cache_hits_total") == 2);
+    ck_assert(metric(r.body, "ltid_cache_persisted_total") == 0);
+    ck_assert(metric(r.body, "ltid_cache_persist_skipped_total") == 3);
+    ck_assert(metric(r.body, "ltid_cache_dropped_total") == 1);
+    http_resp_free(&r);
     ck_assert_int_eq(stop(&s, SIGTERM), 0);
 }
 END_TEST
@@ -1114,6 +1166,7 @@ static Suite *http_suite(void)
     tcase_add_test(basic, test_cache_behaviour);
     tcase_add_test(basic, test_memory_cache);
     tcase_add_test(basic, test_cache_persists_across_restart);
+    tcase_add_test(basic, test_memory_admission_when_writer_behind);
     tcase_add_test(basic, test_header_sizes);
     tcase_add_test(basic, test_concurrent_clients);
     tcase_add_test(basic, test_degraded_database);

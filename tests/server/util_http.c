@@ -347,7 +347,7 @@ free_runner:
     return rc;
 }
 
-char *slow_request(void)
+char *chain_lsim_request(const char *stop)
 {
     enum { N = 150 };
     size_t cap = 262144, n = 0;
@@ -367,8 +367,13 @@ char *slow_request(void)
     n += (size_t)snprintf(b + n, cap - n, "],\"C\":[[");
     for (int j = 0; j < N; j++)
         n += (size_t)snprintf(b + n, cap - n, "%s1", j ? "," : "");
-    n += (size_t)snprintf(b + n, cap - n, "]],\"D\":[[0]]}},\"t\":{\"stop\":1999,\"dt\":0.001},"
-                          "\"u\":{\"step\":{\"amplitude\":1}}}");
+    n += (size_t)snprintf(b + n, cap - n, "]],\"D\":[[0]]}},\"t\":{\"stop\":%s,\"dt\":0.001},"
+                          "\"u\":{\"step\":{\"amplitude\":1}}}", stop);
     ck_assert_uint_lt(n, cap);
     return b;
+}
+
+char *slow_request(void)
+{
+    return chain_lsim_request("1999");
 }

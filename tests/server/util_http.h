@@ -60,6 +60,9 @@ int ltid_suite_main(const char *name, Suite *s);
  * enough to be cancelled, killed or timed out. Returns the JSON request (malloc'd, caller
  * frees); fails the running test when out of memory. */
 char *slow_request(void);
+/* The same chain's lsim with "t": {"stop": stop, "dt": 0.001}: stop / 0.001 + 1 samples,
+ * 150^2 multiply-adds each. */
+char *chain_lsim_request(const char *stop);
 
 /* Sleeps ms milliseconds. */
 void msleep(int ms);
