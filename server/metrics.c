@@ -140,8 +140,8 @@ int srv_metrics_render(srv_metrics *m, const srv_gauges *g, FILE *out)
         "Cache entries evicted to keep the byte bound.", "Cache reads or writes that failed.",
         "Results written to the SQLite cache (in the background, batched).",
         "Results not queued for SQLite, because the SQLite writer was behind.",
-        "Of those, results not kept in memory either: quick to compute again and not "
-        "dropped recently (a repeat computes them again, then keeps them)."};
+        ("Of those, results not kept in memory either: quick to compute again and not "
+         "dropped recently (a repeat computes them again, then keeps them).")};
     static const char *const job_status[5] = {"queued", "running", "succeeded", "failed",
                                               "cancelled"};
     pthread_mutex_lock(&m->lock);
