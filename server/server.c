@@ -1,6 +1,5 @@
 #include "server/server.h"
 
-#include <arpa/inet.h>
 #include <assert.h>
 #include <errno.h>
 #include <jansson.h>
@@ -27,6 +26,7 @@
 #include "server/body.h"
 #include "server/headers.h"
 #include "server/keyset.h"
+#include "server/listen.h"
 #include "server/seen.h"
 #include "server/log.h"
 #include "server/memcache.h"
@@ -99,6 +99,7 @@ struct srv_server {
     const srv_config *cfg;
     api_limits limits;
     struct MHD_Daemon *mhd;
+    srv_listener *listener;  /* accepts, and hands connections to mhd (server/listen.h) */
     int port;
     srv_pool *pool;          /* synchronous analyses and job submissions */
     srv_pool *job_pool;      /* job runs: apart, so long jobs never starve the others */
@@ -1847,6 +1848,15 @@ static void on_completed(void *cls, struct MHD_Connection *mc, void **con_cls,
     atomic_fetch_sub(&s->inflight, 1);
 }
 
+/* On the listener's thread: libmicrohttpd picks an HTTP thread by socket number, enforces the
+ * connection limits, and closes the socket when it refuses it. */
+static void add_connection(void *user, int fd, const struct sockaddr *addr, socklen_t len)
+{
+    srv_server *s = user;
+    if (MHD_add_connection(s->mhd, fd, addr, len) != MHD_YES)
+        srv_log(SRV_LOG_DEBUG, "connection not taken by libmicrohttpd: %s", strerror(errno));
+}
+
 /* libmicrohttpd's messages: fmt is its own printf format for ap (the attribute tells the
  * compiler so, which checks the calls it can see and stops warning about the vsnprintf). */
 __attribute__((format(printf, 2, 0)))
@@ -2010,25 +2020,11 @@ int srv_server_start(const srv_config *cfg, srv_server **out, char *err, size_t 
     if (pthread_create(&s->writer, NULL, writer_main, s) == 0)   /* it reads s->pool */
         s->writer_started = 1;
 
-    struct sockaddr_storage ss;
-    memset(&ss, 0, sizeof ss);
+    /* libmicrohttpd listens on nothing: the listener accepts and hands it each connection */
     unsigned flags = MHD_USE_EPOLL_INTERNAL_THREAD | MHD_ALLOW_SUSPEND_RESUME |
-                     MHD_USE_ERROR_LOG;
-    if (strchr(cfg->bind, ':') != NULL) {
-        struct sockaddr_in6 *a6 = (struct sockaddr_in6 *)&ss;
-        a6->sin6_family = AF_INET6;
-        a6->sin6_port = htons((uint16_t)cfg->port);
-        inet_pton(AF_INET6, cfg->bind, &a6->sin6_addr);
-        flags |= MHD_USE_IPv6;
-    } else {
-        struct sockaddr_in *a4 = (struct sockaddr_in *)&ss;
-        a4->sin_family = AF_INET;
-        a4->sin_port = htons((uint16_t)cfg->port);
-        inet_pton(AF_INET, cfg->bind, &a4->sin_addr);
-    }
+                     MHD_USE_ERROR_LOG | MHD_USE_NO_LISTEN_SOCKET;
     s->mhd = MHD_start_daemon(
-        flags, (uint16_t)cfg->port, NULL, NULL, on_access, s,
-        MHD_OPTION_SOCK_ADDR, (struct sockaddr *)&ss,
+        flags, 0, NULL, NULL, on_access, s,
         MHD_OPTION_THREAD_POOL_SIZE, (unsigned)cfg->http_threads,
         MHD_OPTION_CONNECTION_TIMEOUT, (unsigned)cfg->conn_timeout_s,
         MHD_OPTION_CONNECTION_LIMIT, (unsigned)cfg->max_connections,
@@ -2038,13 +2034,14 @@ int srv_server_start(const srv_config *cfg, srv_server **out, char *err, size_t 
         MHD_OPTION_EXTERNAL_LOGGER, mhd_log, s,
         MHD_OPTION_END);
     if (s->mhd == NULL) {
-        snprintf(err, errsz, "cannot listen on %s port %d (in use, or not allowed)", cfg->bind,
-                 cfg->port);
-        rc = -EADDRINUSE;
+        snprintf(err, errsz, "cannot start libmicrohttpd's %d HTTP threads", cfg->http_threads);
+        rc = -ENOMEM;
         goto fail;
     }
-    const union MHD_DaemonInfo *info = MHD_get_daemon_info(s->mhd, MHD_DAEMON_INFO_BIND_PORT);
-    s->port = info != NULL ? (int)info->port : cfg->port;
+    rc = srv_listener_start(cfg->bind, cfg->port, add_connection, s, &s->listener, err, errsz);
+    if (rc != 0)
+        goto fail;
+    s->port = srv_listener_port(s->listener);
     s->stopped = 0;
 
     {
@@ -2097,9 +2094,7 @@ void srv_server_stop(srv_server *s)
         return;
     s->stopped = 1;
     atomic_store(&s->draining, 1);
-    MHD_socket lsock = MHD_quiesce_daemon(s->mhd);
-    if (lsock != MHD_INVALID_SOCKET)
-        close(lsock);
+    srv_listener_stop(s->listener);   /* new connections are refused from now on */
     wait_inflight(s, srv_monotonic_us() + (int64_t)s->cfg->shutdown_grace_s * 1000000);
     atomic_store(&s->hard_stop, 1);
     if (s->housekeeper_started) {
@@ -2124,6 +2119,7 @@ void srv_server_free(srv_server *s)
         return;
     srv_server_stop(s);
     stop_writer(s);   /* when the start failed after it began */
+    srv_listener_free(s->listener);   /* before libmicrohttpd: it hands connections to it */
     if (s->mhd != NULL)
         MHD_stop_daemon(s->mhd);
     srv_pool_free(s->pool);
