@@ -1,16 +1,20 @@
 /* fixed_body: the HTTP ceiling for the benchmark. A libmicrohttpd server on 127.0.0.1 that
  * answers every request (any method, any path, its body read and discarded) with 200 and the
  * same JSON body of a given size, from one persistent response object. Same library and
- * threading model as ltid (epoll, internal thread pool), no work per request: what the
- * machine can do at best with libmicrohttpd.
+ * threading model as ltid (epoll, internal thread pool, and, as ltid does, connections
+ * accepted on a thread of their own and handed to the pool with MHD_add_connection, so that
+ * they spread over its threads), no work per request: what the machine can do at best with
+ * libmicrohttpd.
  *
  * Usage: fixed_body PORT BODY_BYTES [THREADS]   (THREADS defaults to the number of CPUs)
  * Prints "ready" on stdout once listening; stops on SIGINT or SIGTERM.
  * Built by bench/run: cc -O2 fixed_body.c $(pkg-config --cflags --libs libmicrohttpd). */
 #define _POSIX_C_SOURCE 200809L
 #include <arpa/inet.h>
+#include <errno.h>
 #include <microhttpd.h>
 #include <netinet/in.h>
+#include <pthread.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -42,6 +46,29 @@ static enum MHD_Result answer(void *cls, struct MHD_Connection *conn, const char
     return MHD_queue_response(conn, MHD_HTTP_OK, resp);
 }
 
+/* The listening socket, accepted on by accept_main. */
+static int fixed_body_listen_fd = -1;
+
+/* Accepts until the listening socket is shut down, handing each connection to the pool. */
+static void *accept_main(void *arg)
+{
+    struct MHD_Daemon *daemon = *(struct MHD_Daemon **)arg;
+
+    for (;;) {
+        struct sockaddr_storage ss;
+        socklen_t sl = sizeof ss;
+        int c = accept(fixed_body_listen_fd, (struct sockaddr *)&ss, &sl);
+
+        if (c < 0) {
+            if (errno == EINTR || errno == ECONNABORTED)
+                continue;
+            break; /* shut down (or out of descriptors: the run is spoilt anyway) */
+        }
+        MHD_add_connection(daemon, c, (struct sockaddr *)&ss, sl); /* closes c on failure */
+    }
+    return NULL;
+}
+
 /* Fills buf[0..len-1] with a valid JSON object of exactly len bytes (len >= 16). */
 static void fill_body(char *buf, size_t len)
 {
@@ -59,6 +86,7 @@ int main(int argc, char **argv)
 {
     struct MHD_Daemon *daemon = NULL;
     struct MHD_Response *resp = NULL;
+    pthread_t acceptor;
     struct sockaddr_in addr;
     sigset_t stop;
     char *body = NULL;
@@ -96,23 +124,43 @@ int main(int argc, char **argv)
     addr.sin_family = AF_INET;
     addr.sin_port = htons((unsigned short)port);
     addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    daemon = MHD_start_daemon(MHD_USE_EPOLL_INTERNAL_THREAD | MHD_USE_ERROR_LOG, (unsigned short)port,
+    fixed_body_listen_fd = socket(AF_INET, SOCK_STREAM, 0);
+    {
+        int one = 1;
+        if (fixed_body_listen_fd < 0 ||
+            setsockopt(fixed_body_listen_fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one) != 0 ||
+            bind(fixed_body_listen_fd, (struct sockaddr *)&addr, sizeof addr) != 0 ||
+            listen(fixed_body_listen_fd, SOMAXCONN) != 0) {
+            fprintf(stderr, "fixed_body: cannot listen on 127.0.0.1:%ld\n", port);
+            goto free_resp;
+        }
+    }
+    daemon = MHD_start_daemon(MHD_USE_EPOLL_INTERNAL_THREAD | MHD_USE_ERROR_LOG |
+                                  MHD_USE_NO_LISTEN_SOCKET, 0,
                               NULL, NULL, answer, resp,
-                              MHD_OPTION_SOCK_ADDR, (struct sockaddr *)&addr,
                               MHD_OPTION_THREAD_POOL_SIZE, (unsigned int)threads,
                               MHD_OPTION_CONNECTION_LIMIT, 4096u,
                               MHD_OPTION_CONNECTION_TIMEOUT, 30u,
                               MHD_OPTION_END);
     if (daemon == NULL) {
-        fprintf(stderr, "fixed_body: cannot listen on 127.0.0.1:%ld\n", port);
+        fprintf(stderr, "fixed_body: cannot start libmicrohttpd\n");
+        goto free_resp;
+    }
+    if (pthread_create(&acceptor, NULL, accept_main, &daemon) != 0) {
+        fprintf(stderr, "fixed_body: cannot start the accepting thread\n");
+        MHD_stop_daemon(daemon);
         goto free_resp;
     }
     printf("ready\n");
     fflush(stdout);
     sigwait(&stop, &sig);
+    shutdown(fixed_body_listen_fd, SHUT_RDWR); /* wakes the blocked accept */
+    pthread_join(acceptor, NULL);
     MHD_stop_daemon(daemon);
     rc = 0;
 free_resp:
+    if (fixed_body_listen_fd >= 0)
+        close(fixed_body_listen_fd);
     MHD_destroy_response(resp);
 free_body:
     free(body);
