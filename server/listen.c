@@ -10,6 +10,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "server/log.h"
@@ -50,6 +51,10 @@ static int wait_ready(srv_listener *l, int listening, int timeout_ms)
 {
     struct pollfd pf[2] = {{.fd = l->wake[0], .events = POLLIN}, {.fd = l->fd, .events = POLLIN}};
     int n = poll(pf, listening ? 2 : 1, timeout_ms);
+    if (n < 0 && errno != EINTR) {
+        struct timespec t = {0, 1000000};   /* poll itself failing (ENOMEM): do not spin */
+        nanosleep(&t, NULL);
+    }
     return n > 0 && pf[0].revents != 0;
 }
 

@@ -27,11 +27,11 @@
 #include "server/headers.h"
 #include "server/keyset.h"
 #include "server/listen.h"
-#include "server/seen.h"
 #include "server/log.h"
 #include "server/memcache.h"
 #include "server/metrics.h"
 #include "server/pool.h"
+#include "server/seen.h"
 #include "server/store.h"
 #include "server/util.h"
 
@@ -924,7 +924,8 @@ static void run_analysis(srv_task *task, int worker)
         srv_metrics_cache(s->metrics, SRV_CACHE_BYPASS, 1);
     }
 
-    int64_t cpu0_us = thread_cpu_us();
+    /* the analysis's CPU time matters only to the memory cache's admission below */
+    int64_t cpu0_us = s->mem != NULL && s->writer_started ? thread_cpu_us() : 0;
     run_ctl c = {.srv = s,
                  .deadline_us = srv_monotonic_us() + (int64_t)s->cfg->request_timeout_s * 1000000};
     core_ctl ctl = {.poll = poll_run, .user = &c};
