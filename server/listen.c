@@ -1,4 +1,3 @@
-#define _GNU_SOURCE   /* accept4 */
 #include "server/listen.h"
 
 #include <arpa/inet.h>
@@ -73,12 +72,18 @@ static void *accept_main(void *arg)
         for (int k = 0; k < ACCEPT_BATCH; k++) {
             struct sockaddr_storage ss;
             socklen_t len = sizeof ss;
-            int c = accept4(l->fd, (struct sockaddr *)&ss, &len, SOCK_NONBLOCK | SOCK_CLOEXEC);
-            if (c >= 0) {
+            /* accept, then the flags: accept4 would need _GNU_SOURCE before every header,
+             * which the fuzz build's forced include comes before */
+            int c = accept(l->fd, (struct sockaddr *)&ss, &len);
+            if (c >= 0 && set_flags(c) == 0) {
                 l->fn(l->user, c, (const struct sockaddr *)&ss, len);
                 continue;
             }
             int e = errno;
+            if (c >= 0) {
+                close(c);   /* fcntl failed on it: drop that one connection */
+                continue;
+            }
             if (e == EINTR || e == ECONNABORTED || e == EPROTO)
                 continue;   /* that connection is gone; the next one may be there */
             if (e != EAGAIN && e != EWOULDBLOCK) {
