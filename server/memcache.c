@@ -6,8 +6,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/random.h>
-#include <time.h>
+
+#include "server/util.h"
 
 #define KEY_MAX 64
 
@@ -88,24 +88,13 @@ static uint64_t hash_key(uint64_t seed, const char *key, size_t len)
     return mix64(a ^ (b << 32 | b >> 32) ^ (uint64_t)len);
 }
 
-/* Fresh randomness for the seed; the clock and an address when the kernel gives none. */
-static uint64_t new_seed(const void *addr)
-{
-    uint64_t s = 0;
-    if (getrandom(&s, sizeof s, GRND_NONBLOCK) == (ssize_t)sizeof s)
-        return s;
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return mix64((uint64_t)t.tv_nsec ^ (uint64_t)t.tv_sec << 32 ^ (uint64_t)(uintptr_t)addr);
-}
-
 srv_memcache *srv_memcache_new(size_t max_bytes, int nshards)
 {
     assert(max_bytes >= 1 && nshards >= 1 && nshards <= 64);
     srv_memcache *mc = calloc(1, sizeof *mc + (size_t)nshards * sizeof(shard));
     if (mc == NULL)
         return NULL;
-    mc->seed = new_seed(mc);
+    mc->seed = srv_random_seed((uintptr_t)mc);
     mc->nshards = nshards;
     for (int i = 0; i < nshards; i++) {
         shard *sh = &mc->shards[i];

@@ -4,8 +4,6 @@
 #include <stdatomic.h>
 #include <stdint.h>
 #include <stdlib.h>
-#include <sys/random.h>
-#include <sys/types.h>
 
 #include "server/keyset.h"
 #include "server/util.h"
@@ -23,9 +21,7 @@ srv_seen *srv_seen_new(unsigned log2_slots)
     srv_seen *ss = malloc(sizeof *ss + n * sizeof ss->slot[0]);
     if (ss == NULL)
         return NULL;
-    if (getrandom(&ss->seed, sizeof ss->seed, GRND_NONBLOCK) != (ssize_t)sizeof ss->seed)
-        ss->seed = (uint64_t)srv_realtime_us() * UINT64_C(0xbf58476d1ce4e5b9) ^
-                   (uint64_t)(uintptr_t)ss;
+    ss->seed = srv_random_seed((uintptr_t)ss);
     ss->shift = 64 - log2_slots;
     for (size_t i = 0; i < n; i++)
         atomic_init(&ss->slot[i], 0);

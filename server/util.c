@@ -68,6 +68,19 @@ int srv_random_hex(size_t nbytes, char *hex)
     return 0;
 }
 
+uint64_t srv_random_seed(uintptr_t salt)
+{
+    uint64_t s = 0;
+    if (getrandom(&s, sizeof s, GRND_NONBLOCK) == (ssize_t)sizeof s)
+        return s;
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    s = (uint64_t)t.tv_nsec ^ (uint64_t)t.tv_sec << 32 ^ (uint64_t)salt;
+    s = (s ^ (s >> 30)) * UINT64_C(0xbf58476d1ce4e5b9);   /* splitmix64's finalizer */
+    s = (s ^ (s >> 27)) * UINT64_C(0x94d049bb133111eb);
+    return s ^ (s >> 31);
+}
+
 int srv_consttime_equal(const void *a, size_t alen, const void *b, size_t blen)
 {
     const unsigned char *pa = a, *pb = b;

@@ -22,6 +22,10 @@ char *srv_rfc3339_now(char buf[32]);
  * nbytes <= 64. Returns 0, or a negative errno when the kernel gives no randomness. */
 int srv_random_hex(size_t nbytes, char *hex);
 
+/* A 64-bit seed for a hash table's slot mixing: fresh randomness, or (when the kernel gives
+ * none at once) the monotonic clock mixed with salt (an address will do). */
+uint64_t srv_random_seed(uintptr_t salt);
+
 /* 1 if a (length alen) equals b (length blen), else 0, in time that depends only on the
  * lengths, not on where the bytes differ. */
 int srv_consttime_equal(const void *a, size_t alen, const void *b, size_t blen);
