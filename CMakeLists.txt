@@ -40,6 +40,10 @@ include_directories(${CMAKE_SOURCE_DIR})
 # core/: mathematics only.
 file(GLOB LTI_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/core/*.c)
 add_library(ltcore STATIC ${LTI_CORE_SOURCES})
+# core/polar.c promises the same bits from its vector and portable paths: the compiler may
+# not fuse a multiply and an add that the source writes apart (ISO C mode already says so).
+set_source_files_properties(${CMAKE_SOURCE_DIR}/core/polar.c PROPERTIES
+  COMPILE_OPTIONS "-ffp-contract=off")
 target_link_libraries(ltcore PUBLIC PkgConfig::LAPACKE PkgConfig::OPENBLAS ${FFTW3_THREADS_LIB}
                       PkgConfig::FFTW Threads::Threads m)
 

@@ -14,8 +14,11 @@
 
 #include "core/core.h"
 
-/* Version of the engine: part of every cache key, so a new engine never serves old results. */
-#define API_ENGINE_VERSION "ltid-engine-1"
+/* Version of the engine: part of every cache key, so a new engine never serves old results.
+ * It changes whenever some answer's bytes change. 2: bode's magnitude_db and phase_deg from
+ * core/polar.c (correctly rounded but for about a tenth of a unit; some last digits differ
+ * from those of the C library's route). */
+#define API_ENGINE_VERSION "ltid-engine-2"
 
 typedef enum api_format { API_FORMAT_JSON = 0, API_FORMAT_CSV = 1 } api_format;
 

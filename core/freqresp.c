@@ -33,6 +33,7 @@
 
 #include "core/freqresp_internal.h"
 #include "core/lowfreq.h"
+#include "core/polar.h"
 
 struct core_freqresp_plan {
     int n, m, p;
@@ -919,16 +920,10 @@ int core_bode(const core_ss *sys, const double *w, size_t nw, const double compl
     for (int i = 0; i < p; i++) {
         for (int j = 0; j < m; j++) {
             size_t base = ((size_t)i * m + j) * nw;
-            if (mag != NULL || mag_db != NULL) {
-                for (size_t k = 0; k < nw; k++) {
-                    double complex z = H[base + k];
-                    double a = is_finite_c(z) ? cabs(z) : INFINITY;
-                    if (mag != NULL)
-                        mag[base + k] = a;
-                    if (mag_db != NULL)
-                        mag_db[base + k] = 20.0 * log10(a);
-                }
-            }
+            /* |H|, 20 log10 |H| and the angle in (-180, 180], unwrapped below */
+            core_polar(H + base, nw, mag != NULL ? mag + base : NULL,
+                       mag_db != NULL ? mag_db + base : NULL,
+                       phase_deg != NULL ? phase_deg + base : NULL);
             if (phase_deg == NULL)
                 continue;
             /* The first finite point goes on the branch of the low-frequency asymptote,
@@ -950,7 +945,7 @@ int core_bode(const core_ss *sys, const double *w, size_t nw, const double compl
                     phase_deg[base + k] = NAN;
                     continue;
                 }
-                double raw = carg(z) * (180.0 / M_PI);
+                double raw = phase_deg[base + k];
                 double ph;
                 if (!have_prev)
                     ph = raw + branch_shift(raw, target);

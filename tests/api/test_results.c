@@ -665,8 +665,10 @@ END_TEST
 START_TEST(csv_columns)
 {
     /* CSV of bode at w = 10: the header names the axis then each channel array; the row is
-     * 10, 1/sqrt(2), 20 log10(0.7071067811865476) = -3.0102999566398116 (Python repr), -45
-     * (closed form), in shortest round-trip form, CRLF line ends. */
+     * 10, |H| = 1/sqrt(2) (the nearest double, 0.7071067811865476), 20 log10 |H| =
+     * 10 log10(1/2) = -3.01029995663981195... (the nearest double is -3.010299956639812;
+     * 20 log10 of the rounded |H| would give -3.0102999566398116, one unit off), -45 (closed
+     * form), in shortest round-trip form, CRLF line ends. */
     char *raw = NULL;
     int status;
     json_t *r = api_test_call("bode", "{\"system\": " LOWPASS ", \"w\": [10]}", API_FORMAT_CSV,
@@ -674,7 +676,7 @@ START_TEST(csv_columns)
     ck_assert_int_eq(status, 200);
     ck_assert_ptr_null(r);
     ck_assert_str_eq(raw, "w,y0/u0 magnitude,y0/u0 magnitude_db,y0/u0 phase_deg\r\n"
-                          "10,0.7071067811865476,-3.0102999566398116,-45\r\n");
+                          "10,0.7071067811865476,-3.010299956639812,-45\r\n");
     free(raw);
     /* info has no arrays: 406 */
     r = api_test_call("info", "{\"system\": " LOWPASS "}", API_FORMAT_CSV, &status, NULL);
