@@ -83,6 +83,7 @@ typedef struct worker_state {
     int64_t next_open_us; /* when to try opening store again */
     char job_id[33];     /* "" when the worker runs no job */
     atomic_int cancel;   /* set by DELETE for the job in job_id */
+    int64_t cpu_mark_us; /* this thread's CPU clock at the end of its last analysis; 0: none */
 } worker_state;
 
 /* A result answered as a miss, waiting for the cache writer: a reference to the bytes the
@@ -924,12 +925,25 @@ static void run_analysis(srv_task *task, int worker)
         srv_metrics_cache(s->metrics, SRV_CACHE_BYPASS, 1);
     }
 
-    /* the analysis's CPU time matters only to the memory cache's admission below */
-    int64_t cpu0_us = s->mem != NULL && s->writer_started ? thread_cpu_us() : 0;
+    /* The analysis's CPU time matters only to the memory cache's admission below. The
+     * thread's CPU clock (a system call) is read once per analysis, at its end: the reading
+     * at the end of this worker's previous analysis stands for the start (a waiting worker's
+     * clock stands still). The cost then also counts what the worker did in between (this
+     * request's parsing and lookups, the previous one's bookkeeping, hits it answered):
+     * microseconds against KEEP_COST_US, and counting too much only keeps a result. */
+    int timed = s->mem != NULL && s->writer_started;
+    if (timed && ws->cpu_mark_us == 0)
+        ws->cpu_mark_us = thread_cpu_us();
     run_ctl c = {.srv = s,
                  .deadline_us = srv_monotonic_us() + (int64_t)s->cfg->request_timeout_s * 1000000};
     core_ctl ctl = {.poll = poll_run, .user = &c};
     api_run(call, rq->fmt, &ctl, &r);
+    int64_t cost_us = 0;
+    if (timed) {
+        int64_t now_us = thread_cpu_us();
+        cost_us = now_us - ws->cpu_mark_us;
+        ws->cpu_mark_us = now_us;
+    }
     if (c.stopped || c.timed_out) {
         api_reply_free(&r);
         if (c.stopped)
@@ -965,7 +979,7 @@ static void run_analysis(srv_task *task, int worker)
             /* The writer is behind: keeping every such result would churn the memory cache
              * with results asked for once (a flood of distinct requests), which costs more
              * than computing a quick one again. */
-            keep = thread_cpu_us() - cpu0_us >= KEEP_COST_US || srv_seen_check(s->dropped, key);
+            keep = cost_us >= KEEP_COST_US || srv_seen_check(s->dropped, key);
             if (!keep) {
                 srv_seen_mark(s->dropped, key);
                 srv_metrics_cache(s->metrics, SRV_CACHE_DROPPED, 1);
