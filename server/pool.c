@@ -3,6 +3,8 @@
 #include <assert.h>
 #include <errno.h>
 #include <pthread.h>
+#include <sched.h>
+#include <stdatomic.h>
 #include <stdlib.h>
 
 /* Locking, in one place:
@@ -11,11 +13,14 @@
  *   decrement busy; it runs the task with the lock released. Submitters hold it to append and
  *   signal `cond`. Stopping appends the exit sentinel, which is never removed: a worker that
  *   finds it at the head leaves it there, wakes the next worker and exits, so one broadcast
- *   drains every thread. Real tasks never follow the sentinel (submit refuses once stopping). */
+ *   drains every thread. Real tasks never follow the sentinel (submit refuses once stopping).
+ *   `has_work` mirrors head != NULL (written under the lock) for the idle wait below, which
+ *   reads it without the lock: a stale value only ends the wait early or late. */
 struct srv_pool {
     pthread_mutex_t lock;
     pthread_cond_t cond;
     srv_task *head, *tail;
+    atomic_int has_work;
     size_t depth, busy, max_queue;
     int stopping, stopped;
     int nworkers;
@@ -30,6 +35,15 @@ typedef struct worker_arg {
 
 static worker_arg *worker_args_of(srv_pool *pool);
 
+/* A worker that finds the queue empty yields the processor up to IDLE_SPINS times, watching
+ * has_work, before it sleeps on cond. On a virtual machine, waking a sleeping thread on the
+ * other core costs tens of microseconds (an interrupt to a halted vCPU: a pipe ping-pong
+ * between two pinned threads took 71 us a round trip across cores, 2.1 us on one), more
+ * than a small analysis; the short wait costs a submitter nothing (it wakes no one), and
+ * any other runnable thread on the core gets it at each yield. The wait is some tens of
+ * microseconds of CPU (a lone sched_yield takes ~0.2 us here) each time the pool runs dry. */
+#define IDLE_SPINS 64
+
 static void *worker_main(void *arg)
 {
     worker_arg *wa = arg;
@@ -38,6 +52,14 @@ static void *worker_main(void *arg)
 
     pthread_mutex_lock(&pool->lock);
     for (;;) {
+        if (pool->head == NULL) {
+            pthread_mutex_unlock(&pool->lock);
+            for (int i = 0;
+                 i < IDLE_SPINS && !atomic_load_explicit(&pool->has_work, memory_order_relaxed);
+                 i++)
+                sched_yield();
+            pthread_mutex_lock(&pool->lock);
+        }
         while (pool->head == NULL)
             pthread_cond_wait(&pool->cond, &pool->lock);
         srv_task *task = pool->head;
@@ -46,8 +68,10 @@ static void *worker_main(void *arg)
             break;
         }
         pool->head = task->next;
-        if (pool->head == NULL)
+        if (pool->head == NULL) {
             pool->tail = NULL;
+            atomic_store_explicit(&pool->has_work, 0, memory_order_relaxed);
+        }
         pool->depth--;
         pool->busy++;
         pthread_mutex_unlock(&pool->lock);
@@ -142,6 +166,7 @@ int srv_pool_submit(srv_pool *pool, srv_task *task, int force)
         pool->head = task;
     pool->tail = task;
     pool->depth++;
+    atomic_store_explicit(&pool->has_work, 1, memory_order_relaxed);
     pthread_cond_signal(&pool->cond);
 unlock:
     pthread_mutex_unlock(&pool->lock);
@@ -184,6 +209,7 @@ void srv_pool_stop(srv_pool *pool)
     pool->depth = 0;
     pool->sentinel.next = NULL;
     pool->head = pool->tail = &pool->sentinel;
+    atomic_store_explicit(&pool->has_work, 1, memory_order_relaxed);
     pthread_cond_broadcast(&pool->cond);
     pthread_mutex_unlock(&pool->lock);
 
