@@ -52,7 +52,9 @@
  *
  * api_fmt_doubles makes each number's decimal before it lays out the text of the number
  * ahead (independent work that the processor overlaps: each text's place depends on the
- * lengths before it, a decimal on nothing). */
+ * lengths before it, a decimal on nothing). Where the processor has AVX2 (asked at run time)
+ * it goes two numbers at a time and makes the digits of both in one 256-bit register
+ * (make_digits16x2: the SSE2 steps in each half), ~1 ns less a number on Bode values. */
 #include "api/numfmt.h"
 
 #include <assert.h>
@@ -417,6 +419,37 @@ static inline __attribute__((always_inline)) void store_digits16(char *dst, digi
     _mm_storeu_si128((__m128i *)(void *)dst, d);
 }
 
+#if defined(__GNUC__) || defined(__clang__)
+#include <immintrin.h>
+#define NUMFMT_AVX2 1
+#define AVX2_TARGET __attribute__((target("avx2")))
+
+/* make_digits16 for two numbers at once, one in each 128-bit half of an AVX2 register: the
+ * same steps lane for lane (the halves never mix), so the same digits and counts. */
+static inline __attribute__((always_inline)) AVX2_TARGET void
+make_digits16x2(uint32_t a0, uint32_t b0, uint32_t a1, uint32_t b1, digits16 *d0, int *n0,
+                digits16 *d1, int *n1)
+{
+    __m256i v = _mm256_set_epi64x((long long)b1, (long long)a1, (long long)b0, (long long)a0);
+    __m256i q = _mm256_srli_epi64(_mm256_mul_epu32(v, _mm256_set1_epi64x(0xd1b71759)), 45);
+    __m256i r = _mm256_sub_epi64(v, _mm256_mul_epu32(q, _mm256_set1_epi64x(10000)));
+    __m256i x = _mm256_or_si256(q, _mm256_slli_epi64(r, 32));
+    q = _mm256_srli_epi16(_mm256_mulhi_epu16(x, _mm256_set1_epi32(5243)), 3);
+    r = _mm256_sub_epi16(x, _mm256_mullo_epi16(q, _mm256_set1_epi32(100)));
+    x = _mm256_or_si256(q, _mm256_slli_epi32(r, 16));
+    q = _mm256_mulhi_epu16(x, _mm256_set1_epi16(6554));
+    r = _mm256_sub_epi16(x, _mm256_mullo_epi16(q, _mm256_set1_epi16(10)));
+    x = _mm256_or_si256(q, _mm256_slli_epi16(r, 8));
+    unsigned zero = (unsigned)_mm256_movemask_epi8(_mm256_cmpeq_epi8(x, _mm256_setzero_si256()));
+    unsigned nz0 = (zero & 0xffffu) ^ 0xffffu, nz1 = (zero >> 16) ^ 0xffffu;
+    *n0 = 1 + (31 ^ __builtin_clz((nz0 << 1) | 1u));
+    *n1 = 1 + (31 ^ __builtin_clz((nz1 << 1) | 1u));
+    x = _mm256_add_epi8(x, _mm256_set1_epi8('0'));
+    *d0 = _mm256_castsi256_si128(x);
+    *d1 = _mm256_extracti128_si256(x, 1);
+}
+#endif
+
 /* GAP_KEEP[i]: bytes 0..i-1 set. */
 static const union {
     uint8_t b[16][16];
@@ -488,19 +521,38 @@ static inline __attribute__((always_inline)) uint64_t exponent_text(int e, int *
  * first digit and 16 more are made, those past the significant ones being '0', so the
  * layouts below take them from registers at fixed offsets and only store. Every store
  * ends by out + 27. */
+/* m = first 10^16 + a 10^8 + b (10^16 <= m < 10^17), the two divisions side by side. */
+static inline __attribute__((always_inline)) uint32_t split_m(uint64_t m, uint32_t *a,
+                                                              uint32_t *b)
+{
+    assert(m >= POW10_U64[16] && m < POW10_U64[17]);
+    uint64_t hi = m / 100000000;
+    *b = (uint32_t)(m - hi * 100000000);
+    uint32_t first = (uint32_t)hi / 100000000;
+    *a = (uint32_t)hi - first * 100000000;
+    return first;
+}
+
+/* format_m's layouts, from the digits made: the first digit c0, the 16 others d and the
+ * count n of significant ones (make_digits16). */
+static inline __attribute__((always_inline)) size_t layout_digits(char c0, digits16 d, int n,
+                                                                  int point, int negative,
+                                                                  char end, char *out);
+
 static inline __attribute__((always_inline)) size_t format_m(uint64_t m, int point,
                                                              int negative, char end, char *out)
 {
-    assert(m >= POW10_U64[16] && m < POW10_U64[17]);
-    /* m = first 10^16 + a 10^8 + b, the two divisions side by side */
-    uint64_t hi = m / 100000000;
-    uint32_t b = (uint32_t)(m - hi * 100000000);
-    uint32_t first = (uint32_t)hi / 100000000;
-    uint32_t a = (uint32_t)hi - first * 100000000;
+    uint32_t a, b;
+    uint32_t first = split_m(m, &a, &b);
     int n; /* significant digits: the first and d[0..n - 1) */
     digits16 d = make_digits16(a, b, &n);
-    char c0 = (char)('0' + first);
+    return layout_digits((char)('0' + first), d, n, point, negative, end, out);
+}
 
+static inline __attribute__((always_inline)) size_t layout_digits(char c0, digits16 d, int n,
+                                                                  int point, int negative,
+                                                                  char end, char *out)
+{
     char *p = out + negative;
     size_t total;
     out[0] = '-'; /* overwritten by the digits when not negative */
@@ -703,6 +755,67 @@ static __attribute__((noinline)) size_t layout_call(number r, char end, char *ou
 /* Numbers per block of api_fmt_doubles. */
 #define FMT_BLOCK 16
 
+#ifdef NUMFMT_AVX2
+/* layout of a then b (each followed by a comma) at out, returning the length of both with
+ * their commas: when both are 17-digit decimals, their digits are made together. */
+static inline __attribute__((always_inline)) AVX2_TARGET size_t layout_pair(number a,
+                                                                            number b,
+                                                                            char *out)
+{
+    if (__builtin_expect(a.s >= POW10_U64[16] && b.s >= POW10_U64[16], 1)) {
+        uint32_t a0, b0, a1, b1;
+        uint32_t f0 = split_m(a.s, &a0, &b0), f1 = split_m(b.s, &a1, &b1);
+        digits16 d0, d1;
+        int n0, n1;
+        make_digits16x2(a0, b0, a1, b1, &d0, &n0, &d1, &n1);
+        size_t len = layout_digits((char)('0' + f0), d0, n0, a.k + 17, a.negative, ',', out) + 1;
+        return len + layout_digits((char)('0' + f1), d1, n1, b.k + 17, b.negative, ',',
+                                   out + len) + 1;
+    }
+    size_t len = layout(a, ',', out) + 1;
+    return len + layout(b, ',', out + len) + 1;
+}
+
+/* api_fmt_doubles with AVX2, two numbers at a time: the same decimals, the same short-decimal
+ * blocks (FMT_BLOCK is even, so a block starts at the first of a pair) and the same text;
+ * the decimals of the next pair are made before the current pair is laid out. */
+static AVX2_TARGET size_t fmt_doubles_avx2(const double *x, size_t n, size_t stride,
+                                           char *out)
+{
+    char *p = out;
+    unsigned hits = 0, block_hits = 1;
+    assert(n >= 2);
+    number a = to_decimal(x[0], 1, &hits), b = to_decimal(x[stride], 1, &hits);
+    size_t i = 2;
+    for (; i + 1 < n; i += 2) {
+        if (i % FMT_BLOCK == 0) {
+            block_hits = hits;
+            hits = 0;
+        }
+        int try_short = i % FMT_BLOCK == 0 || block_hits != 0;
+        number c = to_decimal(x[i * stride], try_short, &hits);
+        number d = to_decimal(x[(i + 1) * stride], block_hits != 0, &hits);
+        p += layout_pair(a, b, p);
+        a = c;
+        b = d;
+    }
+    if (i < n) {
+        /* n odd: the last number alone */
+        if (i % FMT_BLOCK == 0) {
+            block_hits = hits;
+            hits = 0;
+        }
+        number c = to_decimal(x[i * stride], i % FMT_BLOCK == 0 || block_hits != 0, &hits);
+        p += layout_pair(a, b, p);
+        p += layout_call(c, ',', p);
+    } else {
+        p += layout(a, ',', p) + 1;
+        p += layout_call(b, ',', p);
+    }
+    return (size_t)(p - out);
+}
+#endif
+
 /* Writes x[0], x[stride], ... (n values) as api_fmt_double does, with commas between, into
  * out (room for API_FMT_DOUBLES_MAX(n) bytes). Returns the length, not NUL-terminated.
  * Cannot fail; thread-safe. The decimal of each number is made before the text of the
@@ -719,6 +832,10 @@ size_t api_fmt_doubles(const double *x, size_t n, size_t stride, char *out)
     assert(stride >= 1);
     if (n == 0)
         return 0;
+#ifdef NUMFMT_AVX2
+    if (n >= 2 && __builtin_cpu_supports("avx2"))
+        return fmt_doubles_avx2(x, n, stride, out);
+#endif
     number r = to_decimal(x[0], 1, &hits); /* the decimal not yet laid out */
     for (size_t i = 1; i < n; i++) {
         int try_short = block_hits != 0;

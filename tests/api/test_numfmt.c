@@ -866,6 +866,40 @@ START_TEST(test_exact_buffers)
 }
 END_TEST
 
+/* Every length from 1 to 70 (odd and even: with AVX2 the numbers go two at a time, an odd
+ * last one alone) and each start within a block, on 17-digit values mixed with short ones,
+ * integers, zeros and non-finite values: the same text as api_fmt_double joined by commas. */
+START_TEST(test_fmt_doubles_every_length)
+{
+    enum { N = 200 };
+    static double x[N];
+    static char got[API_FMT_DOUBLES_MAX(N)], want[API_FMT_DOUBLES_MAX(N)];
+    uint64_t state = 77;
+    for (int i = 0; i < N; i++) {
+        double u = (double)(splitmix64(&state) >> 11) * 0x1p-53;
+        int kind = (int)(splitmix64(&state) % 8);
+        x[i] = kind < 4 ? (u - 0.5) * 1e3 : kind == 4 ? i / 100.0 : kind == 5 ? (double)i
+               : kind == 6 ? (i % 2 ? 0.0 : -0.0) : (i % 2 ? INFINITY : NAN);
+    }
+    for (size_t start = 0; start < 20; start++) {
+        for (size_t n = 1; n <= 70; n++) {
+            size_t w = 0;
+            char one[API_FMT_DOUBLE_MAX];
+            for (size_t i = 0; i < n; i++) {
+                size_t len = api_fmt_double(x[start + i], one);
+                if (i > 0)
+                    want[w++] = ',';
+                memcpy(want + w, one, len);
+                w += len;
+            }
+            size_t len = api_fmt_doubles(x + start, n, 1, got);
+            ck_assert_uint_eq(len, w);
+            ck_assert_int_eq(memcmp(got, want, w), 0);
+        }
+    }
+}
+END_TEST
+
 /* api_fmt_doubles against the oracle joined by commas, with strides 1..3, on the service's
  * values in long runs (Bode magnitude, dB and phase, noise) broken by runs of time-grid
  * values and integers of every length, so the writer switches its short-decimal probing
@@ -920,6 +954,7 @@ static Suite *numfmt_suite(void)
     tcase_add_test(tc, test_oracle_short_decimals);
     tcase_add_test(tc, test_oracle_edges);
     tcase_add_test(tc, test_fmt_doubles);
+    tcase_add_test(tc, test_fmt_doubles_every_length);
     tcase_add_test(tc, test_oracle_digit_point_grid);
     tcase_add_test(tc, test_oracle_exact_products);
     tcase_add_test(tc, test_oracle_bound_on_decimal);
