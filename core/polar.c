@@ -5,7 +5,9 @@
  *
  * Every step is an IEEE operation (add, multiply, divide, square root, fused multiply-add,
  * comparison and selection, integer work on the bit patterns), written in the same order in
- * both paths, so that the two round identically: a test compares them bit for bit.
+ * both paths, so that the two round identically: a test compares them bit for bit. (On a
+ * processor without FMA the portable path's fma() is the C library's exact software one:
+ * the same bits, slowly.)
  *
  * Scaling. Let M and m be the larger and smaller of |re| and |im|, and 2^E <= M < 2^(E+1).
  * Multiplying both by 2^-E (exact) gives X in [1, 2) and Y = m 2^-E <= X; |z| = 2^E
