@@ -59,6 +59,9 @@
  * when its key was dropped recently (s->dropped); otherwise it is dropped (a repeat computes
  * it again, then keeps it). A result the writer took is kept in memory as well. */
 #define KEEP_COST_US 5000
+/* At most about this many bytes of released replies wait for their worker to free them
+ * (server/body.h); beyond, the releasing thread frees them itself. */
+#define HOME_MAX_BYTES ((size_t)8 << 20)
 /* 2^DROPPED_LOG2 fingerprints of recently dropped keys (8 bytes each). */
 #define DROPPED_LOG2 16
 /* The cache writer checkpoints the WAL (outside the write mutex) past this many pages. */
@@ -116,6 +119,7 @@ struct srv_server {
     /* Keys whose results were recently dropped (srv_seen.h): computed again, they are kept. */
     srv_seen *dropped;
     worker_state *workers;   /* nworkers for pool, then njob_workers for job_pool */
+    srv_body_home *homes;    /* per worker of pool: its replies come back to it to be freed */
     int nworkers, njob_workers;   /* workers[] also holds the cache writer's state, last */
     pthread_mutex_t running_lock;   /* guards workers[i].job_id */
 
@@ -330,11 +334,12 @@ static void reply_set_shared(request *rq, int status, const char *ctype, srv_bod
 }
 
 /* Turns rq's own body into a shared one (in place, no copy) and returns it (still rq's
- * reference), or NULL when rq has no body or memory ran out (the body stays rq's own). */
-static srv_body *reply_share(request *rq)
+ * reference), or NULL when rq has no body or memory ran out (the body stays rq's own). The
+ * last release hands it to home, the calling worker's, to be freed there. */
+static srv_body *reply_share(request *rq, srv_body_home *home)
 {
     if (rq->rshared == NULL && rq->rbody != NULL)
-        rq->rshared = srv_body_adopt(rq->rbody, rq->rlen);
+        rq->rshared = srv_body_adopt_at(rq->rbody, rq->rlen, home);
     return rq->rshared;
 }
 
@@ -866,9 +871,11 @@ static void run_analysis(srv_task *task, int worker)
     request *rq = (request *)task;
     srv_server *s = rq->srv;
     worker_state *ws = &s->workers[worker];
+    srv_body_home *home = &s->homes[worker];
     api_call *call = NULL;
     api_reply r = {0};
     rq->vary = 1;
+    srv_body_home_drain(home);   /* the replies released since this worker's last task */
 
     if (atomic_load(&s->hard_stop)) {
         reply_problem(rq, 503, "Shutting down", "The service is stopping; try again shortly.");
@@ -912,7 +919,7 @@ static void run_analysis(srv_task *task, int worker)
             snprintf(rq->ctype_buf, sizeof rq->ctype_buf, "%s", ctype);
             free(ctype);
             reply_set(rq, 200, rq->ctype_buf, body, len);
-            remember_reply(s, rq, key, rq->ctype_buf, reply_share(rq));
+            remember_reply(s, rq, key, rq->ctype_buf, reply_share(rq, home));
             rq->xcache = "hit";
             srv_metrics_cache(s->metrics, SRV_CACHE_HIT, 1);
             goto compress;
@@ -972,7 +979,7 @@ static void run_analysis(srv_task *task, int worker)
     if (st != NULL && s->writer_started && s->mem != NULL &&
         (uint64_t)rq->rlen <= s->cfg->cache_max_bytes && !db_degraded(s, NULL, 0)) {
         /* the reply, the memory cache and the writer's queue share the one result */
-        srv_body *shared = reply_share(rq);
+        srv_body *shared = reply_share(rq, home);
         int keep = 1;
         if (queue_put(s, key, ctype, shared) != 0) {
             srv_metrics_cache(s->metrics, SRV_CACHE_PERSIST_SKIPPED, 1);
@@ -1001,7 +1008,7 @@ static void run_analysis(srv_task *task, int worker)
             db_note(s, 1, NULL, NULL);
             if (rc == 0) {
                 keys_stored(s, key);
-                remember_reply(s, rq, key, ctype, reply_share(rq));
+                remember_reply(s, rq, key, ctype, reply_share(rq, home));
                 srv_metrics_cache(s->metrics, SRV_CACHE_PERSISTED, 1);
             }
             rq->xcache = "miss";
@@ -2009,9 +2016,14 @@ int srv_server_start(const srv_config *cfg, srv_server **out, char *err, size_t 
             goto fail;
     }
     s->workers = calloc((size_t)(nstates(s)), sizeof *s->workers);
+    s->homes = malloc((size_t)s->nworkers * sizeof *s->homes);
+    if (s->homes != NULL)
+        for (int i = 0; i < s->nworkers; i++)
+            srv_body_home_init(&s->homes[i], HOME_MAX_BYTES);
     s->keys = srv_keyset_new();
     s->dropped = srv_seen_new(DROPPED_LOG2);
-    if (s->metrics == NULL || s->workers == NULL || s->keys == NULL || s->dropped == NULL)
+    if (s->metrics == NULL || s->workers == NULL || s->homes == NULL || s->keys == NULL ||
+        s->dropped == NULL)
         goto fail;
 
     /* The database first: a newer schema is a configuration error, not a degraded mode. */
@@ -2147,6 +2159,11 @@ void srv_server_free(srv_server *s)
     srv_metrics_free(s->metrics);
     srv_memcache_free(s->mem);
     srv_memcache_free(s->alias);
+    /* every body is released now (responses, the writer's queue, the memory cache) */
+    if (s->homes != NULL)
+        for (int i = 0; i < s->nworkers; i++)
+            srv_body_home_drain(&s->homes[i]);
+    free(s->homes);
     srv_keyset_free(s->keys);
     srv_seen_free(s->dropped);
     pthread_cond_destroy(&s->hk_cond);
