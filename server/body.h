@@ -24,9 +24,10 @@ typedef struct srv_body {
  * the thread that allocated them frees them. Freeing memory that another thread allocated
  * takes the lock of that thread's allocator arena, which its own allocations contend for:
  * the daemon's HTTP threads released every reply its workers made (wrk -t2 -c32, distinct
- * 200-point bode requests: ~5 % more requests a second with the replies sent home). The
- * owner frees what came back whenever it calls srv_body_home_drain. At most about max_bytes
- * wait there: past that, a release frees the body where it is. */
+ * 200-point bode requests: ~3.5 % more requests a second with the replies sent home). The
+ * owner frees what came back whenever it calls srv_body_home_drain. Bodies of at most about
+ * max_bytes in all (counted by length: their buffers may be larger) wait there; past that, a
+ * release frees the body where it is. */
 typedef struct srv_body_home {
     _Atomic(srv_body *) head; /* released bodies, linked through next */
     atomic_size_t bytes;      /* their lengths (approximately: a bound, not an account) */
