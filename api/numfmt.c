@@ -515,12 +515,6 @@ static inline __attribute__((always_inline)) uint64_t exponent_text(int e, int *
     return (uint64_t)'e' | (uint64_t)(e < 0 ? '-' : '+') << 8 | dig << 16;
 }
 
-/* Lays out the decimal 0.D 10^point, D the 17 digits of m (10^16 <= m < 10^17), as
- * Number::toString (ECMA-262 6.1.6.1.20) does, with a minus sign when negative, then the
- * byte end (the NUL, or api_fmt_doubles' comma), and returns the length before end. m's
- * first digit and 16 more are made, those past the significant ones being '0', so the
- * layouts below take them from registers at fixed offsets and only store. Every store
- * ends by out + 27. */
 /* m = first 10^16 + a 10^8 + b (10^16 <= m < 10^17), the two divisions side by side. */
 static inline __attribute__((always_inline)) uint32_t split_m(uint64_t m, uint32_t *a,
                                                               uint32_t *b)
@@ -539,6 +533,12 @@ static inline __attribute__((always_inline)) size_t layout_digits(char c0, digit
                                                                   int point, int negative,
                                                                   char end, char *out);
 
+/* Lays out the decimal 0.D 10^point, D the 17 digits of m (10^16 <= m < 10^17), as
+ * Number::toString (ECMA-262 6.1.6.1.20) does, with a minus sign when negative, then the
+ * byte end (the NUL, or api_fmt_doubles' comma), and returns the length before end. m's
+ * first digit and 16 more are made, those past the significant ones being '0', so the
+ * layouts below take them from registers at fixed offsets and only store. Every store
+ * ends by out + 27. */
 static inline __attribute__((always_inline)) size_t format_m(uint64_t m, int point,
                                                              int negative, char end, char *out)
 {
