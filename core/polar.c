@@ -25,7 +25,7 @@
  * formed as d r (0.5 / s), a correction of at most 2^-52 r whose own relative error of a few
  * units of 2^-53 does not matter.
  *
- * Decibels. 20 log10 |z| = 10 log10 (s + lo) - 20 E log10 2. Write s = 2^k w with w in
+ * Decibels. 20 log10 |z| = 10 log10 (s + lo) + 20 E log10 2. Write s = 2^k w with w in
  * [sqrt(1/2), 2 sqrt(1/2)) (k from the bit pattern of s, exact) and f = w - 1 (exact, by
  * Sterbenz's lemma). Then ln w = ln(1 + f) = 2 atanh(u) with u = f / (2 + f), |u| <= 0.1716,
  * and this identity (from f = 2u / (1 - u)):
@@ -35,9 +35,9 @@
  * (f^2/2 split by FMA, the subtraction's error recovered exactly since f^2/2 <= |f| / 4), and
  * the small term u (...) is at most 0.046 of the total: its relative error, a few units of
  * 2^-53 (the division and 2 + f, the sum and the product), is up to about 2^-56.5 of the
- * result. ln(1 + lo / s) = lo / s to far
- * below 2^-104. So ln(s + lo) = k ln 2 + L with L known to about 2^-100, and
- *     dB = K A + L B,   K = k - 2E, A = 10 log10 2, B = 10 / ln 10,
+ * result. ln(1 + lo / s) = lo / s to far below 2^-104. So ln(s + lo) = k ln 2 + L with L
+ * known to about 2^-56.5 of itself (that small term), and
+ *     dB = K A + L B,   K = k + 2E, A = 10 log10 2, B = 10 / ln 10,
  * A and B as two doubles each, the products split by FMA, summed so that only the last
  * addition rounds: within half a unit of the last place plus about a tenth of one (from the
  * small term).
@@ -107,8 +107,8 @@ static double double_of(uint64_t b)
     return x;
 }
 
-/* The biased exponent of the larger part of re + i im, and whether core_polar's main path
- * takes it (see polar.h). */
+/* Whether core_polar's main path takes re + i im: the larger part is a normal double below
+ * 2^1023, by its biased exponent (see polar.h). */
 static int lane_is_valid(double re, double im)
 {
     uint64_t ai = bits_of(re) & ABS_MASK, bi = bits_of(im) & ABS_MASK;

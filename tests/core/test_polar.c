@@ -3,8 +3,9 @@
  * (hypotl, log10l, atan2l: 11 more bits than double) on random points, the C library for the
  * special values polar.h routes to it, and the portable path for the vector one (the same
  * bits are promised). For comparison, the C library's route (hypot, then 20 log10 of the
- * rounded magnitude, then atan2 times 180 / pi) is up to 0.55, 5.1 and 1.7 units in the last
- * place off on the random points of test_random_vs_long_double. */
+ * rounded magnitude, then atan2 times 180 / pi) was up to 0.55, 5.1 and 1.7 units in the
+ * last place off on 10^6 random points of the same kind (a scratch measurement, not run
+ * here). */
 #include <check.h>
 #include <complex.h>
 #include <float.h>
