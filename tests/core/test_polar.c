@@ -19,8 +19,9 @@
 #include "tests/core/util_rng.h"
 #include "tests/fixture.h"
 
-/* Largest errors allowed, in units of the last place of the exact value. The measured ones
- * on the fixture and on 2 * 10^5 random points are 0.500, 0.604 and 0.625; the analysis in
+/* Largest errors allowed, in units of the last place of the exact value. This suite prints
+ * the measured ones: 0.500, 0.523, 0.509 on the fixture and 0.500, 0.590, 0.565 on its
+ * random points (0.500, 0.604, 0.625 on 10^6 points of a scratch run); the analysis in
  * core/polar.c puts the magnitude within half a unit plus ~2^-50 of one, and the other two
  * within half a unit plus the rounding of their small terms (about a tenth of one). */
 #define MAG_ULPS 0.501
@@ -173,7 +174,8 @@ START_TEST(test_random_vs_long_double)
 END_TEST
 
 /* The vector path (when this processor has AVX2 and FMA) and the portable one give the same
- * bits, on the fixture's points and on random ones of every scale and length. */
+ * bits, on the fixture's points and on random ones of every scale (100003 points, so the
+ * last three go through the padded block). */
 START_TEST(test_paths_agree)
 {
     enum { N = 100003 };
