@@ -54,11 +54,20 @@
  * ahead (independent work that the processor overlaps: each text's place depends on the
  * lengths before it, a decimal on nothing). Where the processor has AVX2 (asked at run time)
  * it goes two numbers at a time and makes the digits of both in one 256-bit register
- * (make_digits16x2: the SSE2 steps in each half), ~1 ns less a number on Bode values. */
+ * (make_digits16x2: the SSE2 steps in each half), ~1 ns less a number on Bode values.
+ *
+ * Where it has AVX-512 (F, DQ, BW, VL, CD and VBMI), arrays of 8 or more go eight numbers at
+ * a time (fmt_doubles_avx512): the common double's decimal, its digits and its whole text
+ * are made in 64-bit lanes, by the same steps as the scalar code, and each text is then a
+ * 32-byte copy; the lanes it leaves (integers, zeros, powers of two, subnormals, non-finite
+ * values, near-integer products) and the chunks that follow a chunk with many of them are
+ * written by the scalar code. A 600-number Bode reply takes ~11 ns a number instead of
+ * ~14 (bench/numfmt_bench.c). */
 #include "api/numfmt.h"
 
 #include <assert.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -423,6 +432,8 @@ static inline __attribute__((always_inline)) void store_digits16(char *dst, digi
 #include <immintrin.h>
 #define NUMFMT_AVX2 1
 #define AVX2_TARGET __attribute__((target("avx2")))
+#define NUMFMT_AVX512 1
+#define AVX512_TARGET __attribute__((target("avx512f,avx512dq,avx512bw,avx512vl,avx512cd,avx512vbmi")))
 
 /* make_digits16 for two numbers at once, one in each 128-bit half of an AVX2 register: the
  * same steps lane for lane (the halves never mix), so the same digits and counts. */
@@ -816,6 +827,393 @@ static AVX2_TARGET size_t fmt_doubles_avx2(const double *x, size_t n, size_t str
 }
 #endif
 
+#ifdef NUMFMT_AVX512
+/* The AVX-512 writer, eight numbers at a time in 64-bit lanes. For the common double
+ * (normal, not a power of two, not an integer below 2^53, and shortest's fraction test
+ * passed) the lanes take the scalar code's steps: to_decimal, shortest and choose_fast
+ * give s 10^k, split_m its first digit and two blocks of 8, digit_block their digits, and
+ * the portable make_digits16's rule the count of significant digits. From those, a byte
+ * permute lays out each text as layout_digits would, from a row of byte indices chosen by
+ * the sign and the point (LAYOUT_ROWS), and the length is layout_digits' length. A lane
+ * that is not such a double is written by the scalar code. So every text is the scalar
+ * code's; the test suite compares the two over every class of value. Where the scalar
+ * code multiplies 64 by 64 bits, the lanes do it in 32-bit pieces (mul_hi64x8); where it
+ * divides by a constant, they multiply by its reciprocal, each one checked below. */
+
+/* The high 64 bits of each lane's 128-bit product a b, and the low 64 bits in *lo. */
+static inline __attribute__((always_inline)) AVX512_TARGET __m512i mul_hi64x8(__m512i a,
+                                                                            __m512i b,
+                                                                            __m512i *lo)
+{
+    const __m512i m32 = _mm512_set1_epi64(0xffffffff);
+    __m512i ah = _mm512_srli_epi64(a, 32), bh = _mm512_srli_epi64(b, 32);
+    __m512i ll = _mm512_mul_epu32(a, b), lh = _mm512_mul_epu32(a, bh);
+    __m512i hl = _mm512_mul_epu32(ah, b), hh = _mm512_mul_epu32(ah, bh);
+    /* the middle 64 bits of the sum of the cross products, below 3 2^32 */
+    __m512i mid = _mm512_add_epi64(_mm512_srli_epi64(ll, 32),
+                                   _mm512_add_epi64(_mm512_and_si512(lh, m32),
+                                                    _mm512_and_si512(hl, m32)));
+    *lo = _mm512_or_si512(_mm512_slli_epi64(mid, 32), _mm512_and_si512(ll, m32));
+    return _mm512_add_epi64(_mm512_add_epi64(hh, _mm512_srli_epi64(mid, 32)),
+                            _mm512_add_epi64(_mm512_srli_epi64(lh, 32), _mm512_srli_epi64(hl, 32)));
+}
+
+/* Eight numbers' texts, made by decimals_x8: text[j] holds number j's text from its first
+ * byte (what follows, up to 32 bytes, is unspecified) and len[j] its length. */
+typedef struct decimals8 {
+    _Alignas(64) char text[8][32];
+    int64_t len[8];
+    unsigned short_lanes; /* a bit for each lane of at most 8 significant digits */
+} decimals8;
+
+/* Rows of byte indices for _mm512_permutexvar_epi8: output byte i of a number's text is
+ * byte row[i] of its source, which holds the first digit at byte 0, '0' at 1, '.' at 2, '-'
+ * at 3, the other 16 digits at bytes 8 to 23 and exponent_text's bytes from 24. Row
+ * neg 27 + point + 5 for -5 <= point <= 21 (the layouts without an exponent), and
+ * LAYOUT_EXP + neg 17 + n - 1 for the exponent layout of n significant digits.
+ * LAYOUT_ROWS[1] is LAYOUT_ROWS[0] with 32 added, for the second number of a register (its
+ * source is the upper 32 bytes). */
+enum { LAYOUT_POINTS = 27, LAYOUT_EXP = 2 * LAYOUT_POINTS, LAYOUT_ROWS_N = LAYOUT_EXP + 2 * 17 };
+static uint8_t LAYOUT_ROWS[2][LAYOUT_ROWS_N][32];
+static pthread_once_t layout_rows_once = PTHREAD_ONCE_INIT;
+
+/* The source byte of output byte i of a number's text, unsigned, with point (format_m's
+ * layouts: the digits and zeros, a point inside the digits, or "0." and zeros first). Past
+ * the 17th digit comes '0'. In the first layout (n <= point) the point lands at byte point,
+ * which is where the comma goes, and the digits past n are zeros. */
+static uint8_t layout_source(int i, int point)
+{
+    enum { FIRST = 0, ZERO = 1, POINT = 2 };
+    int digit; /* 0 for the first, j for the j-th after it, -1 for a '0' */
+    if (point >= 1) {
+        if (i == point)
+            return POINT;
+        digit = i < point ? i : i - 1;
+    } else {
+        if (i == 1)
+            return POINT;
+        if (i < 2 - point)
+            return ZERO;
+        digit = i - (2 - point);
+    }
+    return digit == 0 ? FIRST : digit <= 16 ? (uint8_t)(7 + digit) : ZERO;
+}
+
+/* The source byte of output byte i of the exponent layout of n digits: the first digit,
+ * then "." and the other n - 1 when n > 1, then the exponent. */
+static uint8_t exponent_source(int i, int n)
+{
+    int body = n > 1 ? n + 1 : 1;
+    if (i >= body)
+        return (uint8_t)(24 + (i - body < 8 ? i - body : 7));
+    return i == 0 ? 0 : i == 1 ? 2 : (uint8_t)(7 + i - 1);
+}
+
+static void make_layout_rows(void)
+{
+    for (int neg = 0; neg < 2; neg++)
+        for (int i = 0; i < 32; i++) {
+            for (int pt = 0; pt < LAYOUT_POINTS; pt++) {
+                uint8_t src = neg && i == 0 ? 3 : layout_source(i - neg, pt - 5);
+                LAYOUT_ROWS[0][neg * LAYOUT_POINTS + pt][i] = src;
+                LAYOUT_ROWS[1][neg * LAYOUT_POINTS + pt][i] = (uint8_t)(src + 32);
+            }
+            for (int n = 1; n <= 17; n++) {
+                uint8_t src = neg && i == 0 ? 3 : exponent_source(i - neg, n);
+                LAYOUT_ROWS[0][LAYOUT_EXP + neg * 17 + n - 1][i] = src;
+                LAYOUT_ROWS[1][LAYOUT_EXP + neg * 17 + n - 1][i] = (uint8_t)(src + 32);
+            }
+        }
+}
+
+/* 1 when the processor has what fmt_doubles_avx512 uses (asked once). */
+static int numfmt_avx512(void)
+{
+    static int known; /* 0: not asked yet, 1: no, 2: yes (a race only asks twice) */
+    int k = __atomic_load_n(&known, __ATOMIC_ACQUIRE);
+    if (k == 0) {
+        k = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
+                    __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512vl") &&
+                    __builtin_cpu_supports("avx512cd") && __builtin_cpu_supports("avx512vbmi")
+                ? 2
+                : 1;
+        if (k == 2)
+            pthread_once(&layout_rows_once, make_layout_rows);
+        __atomic_store_n(&known, k, __ATOMIC_RELEASE); /* after the rows */
+    }
+    return k == 2;
+}
+
+/* Fills *d for the lanes of v (eight doubles as bits) whose bit is set in the result; the
+ * other lanes' fields are unspecified. */
+static inline __attribute__((always_inline)) AVX512_TARGET unsigned
+decimals_x8(__m512i v, decimals8 *d)
+{
+    const __m512i zero = _mm512_setzero_si512(), one = _mm512_set1_epi64(1);
+    __m512i bexp = _mm512_and_si512(_mm512_srli_epi64(v, 52), _mm512_set1_epi64(0x7ff));
+    __m512i frac = _mm512_and_si512(v, _mm512_set1_epi64((INT64_C(1) << 52) - 1));
+    /* to_decimal's other cases: zero, subnormal, not finite, a power of two */
+    __mmask8 other = _mm512_cmpeq_epi64_mask(bexp, zero) |
+                     _mm512_cmpeq_epi64_mask(bexp, _mm512_set1_epi64(0x7ff)) |
+                     _mm512_cmpeq_epi64_mask(frac, zero);
+    __m512i c = _mm512_or_si512(frac, _mm512_set1_epi64(INT64_C(1) << 52));
+    __m512i q = _mm512_sub_epi64(bexp, _mm512_set1_epi64(1075));
+    /* an integer below 2^53: 0 <= -q < 53 and no bit of c below 2^-q */
+    __m512i nq = _mm512_sub_epi64(zero, q);
+    __mmask8 small_q = _mm512_cmpge_epi64_mask(nq, zero) &
+                       _mm512_cmplt_epi64_mask(nq, _mm512_set1_epi64(53));
+    __m512i below = _mm512_sub_epi64(_mm512_sllv_epi64(one, nq), one);
+    other |= small_q & _mm512_testn_epi64_mask(c, below);
+    /* those lanes go on as 1.5 (any common double would do), so that the table index and
+     * the shifts stay in range */
+    c = _mm512_mask_mov_epi64(c, other, _mm512_set1_epi64(INT64_C(3) << 51));
+    q = _mm512_mask_mov_epi64(q, other, _mm512_set1_epi64(-52));
+
+    /* shortest: k = floor_log10_pow2(q), h = q + floor_log2_pow10(-k) + 1 (q and k fit
+     * in 32 bits, as the signed 32-bit multiply needs) */
+    __m512i k = _mm512_srai_epi64(_mm512_mul_epi32(q, _mm512_set1_epi64(1262611)), 22);
+    __m512i h = _mm512_add_epi64(
+        _mm512_add_epi64(q, _mm512_srai_epi64(_mm512_mul_epi32(k, _mm512_set1_epi64(-1741647)),
+                                              19)),
+        one);
+    __m512i idx = _mm512_sub_epi64(_mm512_set1_epi64(-POW10_MIN), k); /* the row */
+    /* each lane's two words of POW10_G: when the lanes' rows lie within 8 of each other
+     * (neighbours in an array have close magnitudes), by two permutes of the 8 rows from
+     * the lowest (16 words in two registers; a gather is slower), else loaded one by one */
+    __m512i g0, g1;
+    const uint64_t *table = &POW10_G[0][0];
+    const long long g_rows = (long long)(sizeof POW10_G / sizeof POW10_G[0]);
+    long long low = _mm512_reduce_min_epi64(idx);
+    low = low < g_rows - 8 ? low : g_rows - 8;
+    __m512i rel = _mm512_slli_epi64(_mm512_sub_epi64(idx, _mm512_set1_epi64(low)), 1);
+    if (__builtin_expect(_mm512_cmpgt_epu64_mask(rel, _mm512_set1_epi64(14)) == 0, 1)) {
+        __m512i t0 = _mm512_loadu_si512(table + 2 * low);
+        __m512i t1 = _mm512_loadu_si512(table + 2 * low + 8);
+        g0 = _mm512_permutex2var_epi64(t0, rel, t1);
+        g1 = _mm512_permutex2var_epi64(t0, _mm512_add_epi64(rel, one), t1);
+    } else {
+        uint64_t ix[8];
+        _mm512_storeu_si512(ix, _mm512_slli_epi64(idx, 1));
+        g0 = _mm512_set_epi64((long long)table[ix[7]], (long long)table[ix[6]],
+                              (long long)table[ix[5]], (long long)table[ix[4]],
+                              (long long)table[ix[3]], (long long)table[ix[2]],
+                              (long long)table[ix[1]], (long long)table[ix[0]]);
+        g1 = _mm512_set_epi64((long long)table[ix[7] + 1], (long long)table[ix[6] + 1],
+                              (long long)table[ix[5] + 1], (long long)table[ix[4] + 1],
+                              (long long)table[ix[3] + 1], (long long)table[ix[2] + 1],
+                              (long long)table[ix[1] + 1], (long long)table[ix[0] + 1]);
+    }
+    __m512i cb = _mm512_sllv_epi64(c, _mm512_add_epi64(h, _mm512_set1_epi64(2)));
+    __m512i p0lo, unused;
+    __m512i p0hi = mul_hi64x8(g0, cb, &p0lo);
+    __m512i p1 = mul_hi64x8(g1, cb, &unused);
+    __m512i fb = _mm512_add_epi64(p0lo, p1);
+    __m512i nb = _mm512_mask_add_epi64(p0hi, _mm512_cmplt_epu64_mask(fb, p1), p0hi, one);
+    /* the half width g[0] 2^(h+1) / 2^64: its integer and fraction words */
+    __m512i dn = _mm512_srlv_epi64(g0, _mm512_sub_epi64(_mm512_set1_epi64(63), h));
+    __m512i df = _mm512_sllv_epi64(g0, _mm512_add_epi64(h, one));
+    __m512i fl = _mm512_sub_epi64(fb, df), fr = _mm512_add_epi64(fb, df);
+    __m512i nl = _mm512_mask_sub_epi64(_mm512_sub_epi64(nb, dn), _mm512_cmplt_epu64_mask(fb, df),
+                                       _mm512_sub_epi64(nb, dn), one);
+    __m512i nr = _mm512_mask_add_epi64(_mm512_add_epi64(nb, dn), _mm512_cmplt_epu64_mask(fr, fb),
+                                       _mm512_add_epi64(nb, dn), one);
+    const __m512i c33 = _mm512_set1_epi64(33);
+    other |= _mm512_cmpeq_epi64_mask(fb, zero) | _mm512_cmplt_epu64_mask(fl, c33) |
+             _mm512_cmplt_epu64_mask(_mm512_add_epi64(fr, _mm512_set1_epi64(32)), c33);
+
+    /* choose_fast: nr / 40 = (nr / 8) / 5, by 0xcccccccccccccccd / 2^66 (exact for every
+     * 64-bit number, as for the compiler's division by 5) */
+    __m512i q5 = _mm512_srli_epi64(
+        mul_hi64x8(_mm512_srli_epi64(nr, 3), _mm512_set1_epi64((long long)0xcccccccccccccccdull),
+                   &unused),
+        2);
+    __m512i sp10 = _mm512_add_epi64(_mm512_slli_epi64(q5, 3), _mm512_slli_epi64(q5, 1));
+    __mmask8 use_p = _mm512_cmpgt_epu64_mask(_mm512_slli_epi64(sp10, 2), nl);
+    __m512i r0 = _mm512_srli_epi64(_mm512_add_epi64(nb, _mm512_set1_epi64(2)), 2);
+    __m512i s = _mm512_mask_blend_epi64(use_p, r0, sp10);
+    /* to 17 digits: one factor of ten when s < 10^16 */
+    __mmask8 ge17 = _mm512_cmpge_epu64_mask(s, _mm512_set1_epi64((long long)POW10_U64[16]));
+    s = _mm512_mask_add_epi64(_mm512_add_epi64(_mm512_slli_epi64(s, 3), _mm512_slli_epi64(s, 1)),
+                              ge17, s, zero);
+    __m512i point = _mm512_mask_add_epi64(_mm512_add_epi64(k, _mm512_set1_epi64(16)), ge17,
+                                          _mm512_add_epi64(k, _mm512_set1_epi64(16)), one);
+
+    /* split_m: m / 10^8 in double arithmetic, off by at most one (m < 2^57: a relative
+     * error of a few 2^-53 is below 10^-6 of the quotient below 10^9), then set right by
+     * the remainder */
+    const __m512i e8 = _mm512_set1_epi64(100000000);
+    __m512i hi = _mm512_cvttpd_epu64(
+        _mm512_mul_pd(_mm512_cvtepu64_pd(s), _mm512_set1_pd(1e-8)));
+    __m512i b = _mm512_sub_epi64(s, _mm512_mul_epu32(hi, e8));
+    __mmask8 under = _mm512_cmplt_epi64_mask(b, zero);
+    hi = _mm512_mask_sub_epi64(hi, under, hi, one);
+    b = _mm512_mask_add_epi64(b, under, b, e8);
+    __mmask8 over = _mm512_cmpge_epi64_mask(b, e8);
+    hi = _mm512_mask_add_epi64(hi, over, hi, one);
+    b = _mm512_mask_sub_epi64(b, over, b, e8);
+    /* hi in [10^8, 10^9): hi / 10^8 = hi 1441151881 / 2^57 (checked for every hi < 10^9) */
+    __m512i first = _mm512_srli_epi64(_mm512_mul_epu32(hi, _mm512_set1_epi64(1441151881)), 57);
+    __m512i a = _mm512_sub_epi64(hi, _mm512_mul_epu32(first, e8));
+
+    /* digit_block of a and of b, lane for lane (the steps of make_digits16) */
+    __m512i dg[2];
+    for (int part = 0; part < 2; part++) {
+        __m512i x = part == 0 ? a : b;
+        __m512i t = _mm512_srli_epi64(_mm512_mul_epu32(x, _mm512_set1_epi64(0xd1b71759)), 45);
+        __m512i r = _mm512_sub_epi64(x, _mm512_mul_epu32(t, _mm512_set1_epi64(10000)));
+        x = _mm512_or_si512(t, _mm512_slli_epi64(r, 32));
+        t = _mm512_srli_epi16(_mm512_mulhi_epu16(x, _mm512_set1_epi32(5243)), 3);
+        r = _mm512_sub_epi16(x, _mm512_mullo_epi16(t, _mm512_set1_epi32(100)));
+        x = _mm512_or_si512(t, _mm512_slli_epi32(r, 16));
+        t = _mm512_mulhi_epu16(x, _mm512_set1_epi16(6554));
+        r = _mm512_sub_epi16(x, _mm512_mullo_epi16(t, _mm512_set1_epi16(10)));
+        dg[part] = _mm512_or_si512(t, _mm512_slli_epi16(r, 8));
+    }
+    /* the significant digits n, as the portable make_digits16 counts them: a block's last
+     * digit is its high byte, so its leading zero bytes are trailing zero digits */
+    __m512i n = _mm512_mask_blend_epi64(
+        _mm512_test_epi64_mask(dg[0], dg[0]), one,
+        _mm512_sub_epi64(_mm512_set1_epi64(9), _mm512_srli_epi64(_mm512_lzcnt_epi64(dg[0]), 3)));
+    n = _mm512_mask_blend_epi64(
+        _mm512_test_epi64_mask(dg[1], dg[1]), n,
+        _mm512_sub_epi64(_mm512_set1_epi64(17), _mm512_srli_epi64(_mm512_lzcnt_epi64(dg[1]), 3)));
+    d->short_lanes = _mm512_cmple_epi64_mask(n, _mm512_set1_epi64(8));
+    /* layout_digits' layout and length: by point when -5 <= point <= 21, else the exponent
+     * form, whose text exponent_text makes (e = point - 1, |e| <= 324: / 10 is 205 / 2^11
+     * and / 100 is 41 / 2^12 below 1000) */
+    __mmask8 negative = _mm512_movepi64_mask(v);
+    __mmask8 plain = _mm512_cmpge_epi64_mask(point, _mm512_set1_epi64(-5)) &
+                     _mm512_cmple_epi64_mask(point, _mm512_set1_epi64(21));
+    __m512i len = _mm512_sub_epi64(_mm512_add_epi64(n, _mm512_set1_epi64(2)), point);
+    len = _mm512_mask_add_epi64(len, _mm512_cmpgt_epi64_mask(point, zero), n, one);
+    len = _mm512_mask_mov_epi64(len, _mm512_cmpge_epi64_mask(point, n), point);
+    __m512i rows = _mm512_add_epi64(point, _mm512_set1_epi64(5));
+    rows = _mm512_mask_add_epi64(rows, negative, rows, _mm512_set1_epi64(LAYOUT_POINTS));
+    __m512i etext = zero;
+    if (__builtin_expect((plain | other) != 0xff, 0)) {
+        __mmask8 expo = (__mmask8)~plain;
+        __m512i e = _mm512_sub_epi64(point, one);
+        __m512i ae = _mm512_abs_epi64(e);
+        __m512i tens = _mm512_srli_epi64(_mm512_mul_epu32(ae, _mm512_set1_epi64(205)), 11);
+        __m512i hundreds = _mm512_srli_epi64(_mm512_mul_epu32(ae, _mm512_set1_epi64(41)), 12);
+        __m512i units = _mm512_sub_epi64(ae, _mm512_mul_epu32(tens, _mm512_set1_epi64(10)));
+        tens = _mm512_sub_epi64(tens, _mm512_mul_epu32(hundreds, _mm512_set1_epi64(10)));
+        __m512i nd = _mm512_mask_add_epi64(
+            one, _mm512_cmpge_epi64_mask(ae, _mm512_set1_epi64(10)), one, one);
+        nd = _mm512_mask_add_epi64(nd, _mm512_cmpge_epi64_mask(ae, _mm512_set1_epi64(100)), nd,
+                                   one);
+        __m512i edig = _mm512_add_epi64(
+            _mm512_or_si512(hundreds, _mm512_or_si512(_mm512_slli_epi64(tens, 8),
+                                                      _mm512_slli_epi64(units, 16))),
+            _mm512_set1_epi64(0x303030));
+        edig = _mm512_srlv_epi64(
+            edig, _mm512_slli_epi64(_mm512_sub_epi64(_mm512_set1_epi64(3), nd), 3));
+        __m512i esign = _mm512_mask_mov_epi64(_mm512_set1_epi64('+' << 8),
+                                              _mm512_cmplt_epi64_mask(e, zero),
+                                              _mm512_set1_epi64('-' << 8));
+        etext = _mm512_or_si512(_mm512_or_si512(_mm512_set1_epi64('e'), esign),
+                                _mm512_slli_epi64(edig, 16));
+        __m512i body = _mm512_mask_add_epi64(one, _mm512_cmpgt_epi64_mask(n, one), n, one);
+        len = _mm512_mask_add_epi64(len, expo, body, _mm512_add_epi64(nd, _mm512_set1_epi64(2)));
+        __m512i erow = _mm512_add_epi64(n, _mm512_set1_epi64(LAYOUT_EXP - 1));
+        erow = _mm512_mask_add_epi64(erow, negative, erow, _mm512_set1_epi64(17));
+        rows = _mm512_mask_mov_epi64(rows, expo, erow);
+    }
+    len = _mm512_mask_add_epi64(len, negative, len, one);
+    _mm512_storeu_si512(d->len, len);
+    rows = _mm512_mask_mov_epi64(rows, other, zero); /* any row: the text is not used */
+    int64_t row[8];
+    _mm512_storeu_si512(row, rows);
+
+    dg[0] = _mm512_add_epi8(dg[0], _mm512_set1_epi8('0'));
+    dg[1] = _mm512_add_epi8(dg[1], _mm512_set1_epi8('0'));
+    /* the sources, two numbers a register: 8 bytes of first digit and characters, then
+     * the digits of a and of b, then the exponent text */
+    __m512i chars = _mm512_or_si512(_mm512_add_epi64(first, _mm512_set1_epi64('0')),
+                                    _mm512_set1_epi64('0' << 8 | '.' << 16 | '-' << 24));
+    for (int pair = 0; pair < 4; pair++) {
+        long long j0 = 2 * pair, j1 = 2 * pair + 1;
+        __m512i src = _mm512_permutex2var_epi64(
+            chars, _mm512_set_epi64(0, 0, 8 + j1, j1, 0, 0, 8 + j0, j0), dg[0]);
+        src = _mm512_permutex2var_epi64(src, _mm512_set_epi64(7, 8 + j1, 5, 4, 3, 8 + j0, 1, 0),
+                                        dg[1]);
+        src = _mm512_permutex2var_epi64(src, _mm512_set_epi64(8 + j1, 6, 5, 4, 8 + j0, 2, 1, 0),
+                                        etext);
+        __m512i ctrl = _mm512_inserti64x4(
+            _mm512_castsi256_si512(
+                _mm256_loadu_si256((const __m256i *)(const void *)LAYOUT_ROWS[0][row[j0]])),
+            _mm256_loadu_si256((const __m256i *)(const void *)LAYOUT_ROWS[1][row[j1]]), 1);
+        _mm512_store_si512(d->text[j0], _mm512_permutexvar_epi8(ctrl, src));
+    }
+    return (unsigned)(uint8_t)~other;
+}
+
+/* Writes the first m (at most 8) numbers at x (stride apart), each with a comma after it,
+ * from d and ok (decimals_x8), and returns the length written. A text is copied as its 32
+ * bytes, and what lies past its length is overwritten by the comma and the next number:
+ * every text with its comma takes at most 26 bytes, so the k-th number of an array starts
+ * by 26 k and its 32 bytes end within API_FMT_DOUBLES_MAX(n) = 26 n + 32. */
+static inline __attribute__((always_inline)) AVX512_TARGET size_t
+layout_x8(const double *x, size_t stride, const decimals8 *d, unsigned ok, size_t m, char *out)
+{
+    char *p = out;
+    for (size_t j = 0; j < m; j++) {
+        if (__builtin_expect(ok >> j & 1, 1)) {
+            _mm256_storeu_si256((__m256i *)(void *)p,
+                                _mm256_load_si256((const __m256i *)(const void *)d->text[j]));
+            p[d->len[j]] = ',';
+            p += d->len[j] + 1;
+        } else {
+            unsigned hits = 0;
+            p += layout_call(to_decimal(x[j * stride], 1, &hits), ',', p) + 1;
+        }
+    }
+    return (size_t)(p - out);
+}
+
+/* Chunks of 8 that fmt_doubles_avx512 writes with the scalar code (in one call) after a
+ * chunk with more
+ * than 2 lanes the vector code left to it (integers, zeros, powers of two, subnormals) or
+ * with more than 5 short decimals (time grids, which the scalar code's shortcut writes
+ * faster), before it tries the vector code again: arrays tend to be all of a kind. */
+#define SCALAR_CHUNKS 64
+
+/* api_fmt_doubles with AVX-512 (n >= 8): eight numbers at a time, the last ones padded. */
+static AVX512_TARGET size_t fmt_doubles_avx512(const double *x, size_t n, size_t stride,
+                                               char *out)
+{
+    char *p = out;
+    decimals8 d;
+    size_t i = 0;
+    while (i + 8 <= n) {
+        const double *xi = x + i * stride;
+        __m512i v = stride == 1 ? _mm512_loadu_si512(xi)
+                                : _mm512_i64gather_epi64(
+                                      _mm512_mullo_epi64(_mm512_set_epi64(7, 6, 5, 4, 3, 2, 1, 0),
+                                                         _mm512_set1_epi64((long long)stride)),
+                                      xi, 8);
+        unsigned ok = decimals_x8(v, &d);
+        p += layout_x8(xi, stride, &d, ok, 8, p);
+        i += 8;
+        if (__builtin_popcount(ok) < 6 || __builtin_popcount(ok & d.short_lanes) > 5) {
+            size_t m = n - i < 8 * SCALAR_CHUNKS ? n - i : 8 * SCALAR_CHUNKS;
+            if (m >= 2) {
+                p += fmt_doubles_avx2(x + i * stride, m, stride, p) + 1;
+                i += m;
+            }
+        }
+    }
+    if (i < n) {
+        /* the last n - i, with 1.5 after them */
+        double rest[8];
+        for (size_t j = 0; j < 8; j++)
+            rest[j] = i + j < n ? x[(i + j) * stride] : 1.5;
+        p += layout_x8(rest, 1, &d, decimals_x8(_mm512_loadu_si512(rest), &d), n - i, p);
+    }
+    return (size_t)(p - out) - 1; /* the last comma is past the length */
+}
+#endif
+
 /* Writes x[0], x[stride], ... (n values) as api_fmt_double does, with commas between, into
  * out (room for API_FMT_DOUBLES_MAX(n) bytes). Returns the length, not NUL-terminated.
  * Cannot fail; thread-safe. The decimal of each number is made before the text of the
@@ -832,6 +1230,10 @@ size_t api_fmt_doubles(const double *x, size_t n, size_t stride, char *out)
     assert(stride >= 1);
     if (n == 0)
         return 0;
+#ifdef NUMFMT_AVX512
+    if (n >= 8 && numfmt_avx512())
+        return fmt_doubles_avx512(x, n, stride, out);
+#endif
 #ifdef NUMFMT_AVX2
     if (n >= 2 && __builtin_cpu_supports("avx2"))
         return fmt_doubles_avx2(x, n, stride, out);

@@ -6,7 +6,9 @@
  * "everyday" sizes (uniform mantissa, 10^-12 .. 10^12); what the service prints most: the
  * magnitude, dB and phase of a second-order Bode plot over a log grid, lsim-like outputs
  * (Gaussian noise and its low-pass response, 15-17 digits), a time grid k / 100 and
- * integers; and an lsim reply (t, u, y one after the other). */
+ * integers; and an lsim reply (t, u, y one after the other); first, the three arrays of a
+ * 200-point Bode reply over and over, in cache as in the daemon. Each line also checks that
+ * the array's text is the numbers' texts joined by commas. */
 #include <complex.h>
 #include <math.h>
 #include <stdint.h>
@@ -69,9 +71,51 @@ static void bench(const char *name, const double *x)
         if (t1 - t0 < best_printf)
             best_printf = t1 - t0;
     }
+    /* the array's text is the numbers' texts joined by commas */
+    size_t len = api_fmt_doubles(x, N, 1, array_out), at = 0;
+    int same = 1;
+    for (int i = 0; i < N && same; i++) {
+        size_t one = api_fmt_double(x[i], out);
+        same = at + one <= len && memcmp(array_out + at, out, one) == 0 &&
+               (i == N - 1 ? at + one == len : array_out[at + one] == ',');
+        at += one + 1;
+    }
     printf("%-10s api_fmt_double %5.1f, api_fmt_doubles %5.1f, snprintf %%.17g %5.1f ns/number "
-           "(%zu)\n",
-           name, best * 1e9 / N, best_array * 1e9 / N, best_printf * 1e9 / N, total);
+           "(%zu)%s\n",
+           name, best * 1e9 / N, best_array * 1e9 / N, best_printf * 1e9 / N, total,
+           same ? "" : " ARRAY TEXT DIFFERS");
+}
+
+/* What a 200-point Bode reply prints: magnitude, dB and phase of H(s) = 4 / (s^2 + 0.7 s +
+ * 4) on w = logspace(-1, 1, 200), as three arrays, over and over (in cache, as in the
+ * daemon): ns a number, best of 7 passes of 20,000 replies. */
+static void bench_reply(void)
+{
+    enum { P = 200, REPLIES = 20000 };
+    static double mag[P], db[P], deg[P];
+    static char text[3][API_FMT_DOUBLES_MAX(P)];
+    for (int i = 0; i < P; i++) {
+        double w = 0.1 * pow(100.0, i / (P - 1.0));
+        double complex h = 4.0 / ((I * w) * (I * w) + 0.7 * I * w + 4.0);
+        mag[i] = cabs(h);
+        db[i] = 20.0 * log10(mag[i]);
+        deg[i] = carg(h) * (180.0 / M_PI);
+    }
+    double best = 1e30;
+    size_t total = 0;
+    for (int rep = 0; rep < 7; rep++) {
+        double t0 = now();
+        for (int r = 0; r < REPLIES; r++) {
+            total += api_fmt_doubles(mag, P, 1, text[0]);
+            total += api_fmt_doubles(db, P, 1, text[1]);
+            total += api_fmt_doubles(deg, P, 1, text[2]);
+        }
+        double t1 = now();
+        if (t1 - t0 < best)
+            best = t1 - t0;
+    }
+    printf("bode reply api_fmt_doubles %5.1f ns/number (3 arrays of %d, in cache) (%zu)\n",
+           best * 1e9 / (3.0 * P * REPLIES), P, total);
 }
 
 int main(void)
@@ -88,6 +132,7 @@ int main(void)
         if (isfinite(v))
             x[i++] = v;
     }
+    bench_reply();
     bench("bits", x);
     for (int i = 0; i < N; i++) {
         double u = uniform(&state);

@@ -938,6 +938,118 @@ START_TEST(test_fmt_doubles_oracle)
 }
 END_TEST
 
+/* A pool of every class of value for api_fmt_doubles' lanes: random bit patterns, the
+ * service's values, both layouts' edges (points -5/-6 and 21/22), the ends of the
+ * exponent range, subnormals, powers of two and their neighbours, powers of ten and
+ * theirs, integers either side of 2^53, short decimals, zeros, infinities and NaN, each
+ * of either sign. */
+static size_t lane_pool(double *pool, size_t max)
+{
+    size_t n = 0;
+    uint64_t state = 2718;
+#define PUT(v) do { if (n < max) pool[n++] = (v); } while (0)
+    for (int i = 0; i < 4000; i++) {
+        PUT(api_test_from_bits(splitmix64(&state)));
+        double u = (double)(splitmix64(&state) >> 11) * 0x1p-53;
+        PUT((u - 0.5) * pow(10.0, (double)((int)(splitmix64(&state) % 60) - 30)));
+        double w = pow(10.0, -3.0 + 6.0 * u);
+        double complex h = 4.0 / ((I * w) * (I * w) + 0.7 * I * w + 4.0);
+        PUT(cabs(h));
+        PUT(20.0 * log10(cabs(h)));
+        PUT(carg(h) * (180.0 / M_PI));
+        PUT((double)(i % 500) / 100.0);
+        PUT((double)(splitmix64(&state) >> (11 + i % 53)));
+    }
+    for (int e = -1074; e <= 1023; e += 3) {
+        double p = ldexp(1.0, e);
+        PUT(p);
+        PUT(nextafter(p, 0.0));
+        PUT(nextafter(p, INFINITY));
+    }
+    for (int e = -323; e <= 308; e++) {
+        char t[16];
+        snprintf(t, sizeof t, "1e%d", e);
+        double p = strtod(t, NULL);
+        PUT(p);
+        PUT(nextafter(p, 0.0));
+        PUT(nextafter(p, INFINITY));
+        PUT(p * 1.2345678901234567);
+    }
+    const double named[] = {0.0, INFINITY, NAN, 5e-324, 2.2250738585072014e-308,
+                            1.7976931348623157e308, 1e-6, 1.2345678901234567e-6,
+                            9.999999999999999e-7, 1e-7, 1e21, 9.999999999999999e20,
+                            123456789012345680000.0, 1.2345678901234567e21, 9007199254740991.0,
+                            9007199254740993.0, 0.1, 0.3, 1.5, 2.5e-5};
+    for (size_t i = 0; i < sizeof named / sizeof named[0]; i++)
+        PUT(named[i]);
+#undef PUT
+    size_t m = n;
+    for (size_t i = 0; i < m && n < max; i++)
+        pool[n++] = -pool[i];
+    return n;
+}
+
+/* api_fmt_doubles (eight lanes at a time where the processor has AVX-512, the scalar code
+ * for the lanes it leaves, and for whole chunks after such lanes) writes what
+ * api_fmt_double writes, joined by commas: over the pool in random order, in runs of one
+ * class, at strides 1 to 3 and every length up to 40 from random starts; and against the
+ * oracle over a random mix. */
+START_TEST(test_fmt_doubles_lanes)
+{
+    enum { MAX = 48000, LEN = 40 };
+    static double pool[MAX], x[3 * LEN];
+    static char got[API_FMT_DOUBLES_MAX(LEN)], want[API_FMT_DOUBLES_MAX(LEN)];
+    size_t n = lane_pool(pool, MAX);
+    ck_assert_uint_gt(n, 40000);
+    uint64_t state = 1618;
+    int vector = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
+                 __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512vl") &&
+                 __builtin_cpu_supports("avx512cd") && __builtin_cpu_supports("avx512vbmi");
+    printf("numfmt: api_fmt_doubles' AVX-512 lanes %s on this processor\n",
+           vector ? "tested" : "not present (the scalar code tested)");
+    long checked = 0;
+    for (int round = 0; round < 40000; round++) {
+        size_t len = 1 + (size_t)(splitmix64(&state) % LEN);
+        size_t stride = 1 + (size_t)(splitmix64(&state) % 3);
+        /* random values, or a run of neighbours in the pool (one class) */
+        int run = round % 2;
+        size_t at = (size_t)(splitmix64(&state) % (n - 3 * LEN));
+        for (size_t i = 0; i < len * stride; i++)
+            x[i] = run ? pool[at + i] : pool[splitmix64(&state) % n];
+        size_t w = 0;
+        for (size_t i = 0; i < len; i++) {
+            char one[API_FMT_DOUBLE_MAX];
+            size_t l = api_fmt_double(x[i * stride], one);
+            if (i > 0)
+                want[w++] = ',';
+            memcpy(want + w, one, l);
+            w += l;
+        }
+        size_t l = api_fmt_doubles(x, len, stride, got);
+        ck_assert_uint_eq(l, w);
+        ck_assert_int_eq(memcmp(got, want, w), 0);
+        checked += (long)len;
+    }
+    ck_assert_int_gt(checked, 40000 * 10);
+    /* the oracle, 24 random values at a time */
+    for (int round = 0; round < 2000; round++) {
+        size_t w = 0;
+        for (size_t i = 0; i < 24; i++) {
+            x[i] = pool[splitmix64(&state) % n];
+            char one[64];
+            oracle(x[i], one, sizeof one);
+            if (i > 0)
+                want[w++] = ',';
+            memcpy(want + w, one, strlen(one));
+            w += strlen(one);
+        }
+        size_t l = api_fmt_doubles(x, 24, 1, got);
+        ck_assert_uint_eq(l, w);
+        ck_assert_int_eq(memcmp(got, want, w), 0);
+    }
+}
+END_TEST
+
 static Suite *numfmt_suite(void)
 {
     Suite *s = suite_create("numfmt");
@@ -955,6 +1067,7 @@ static Suite *numfmt_suite(void)
     tcase_add_test(tc, test_oracle_edges);
     tcase_add_test(tc, test_fmt_doubles);
     tcase_add_test(tc, test_fmt_doubles_every_length);
+    tcase_add_test(tc, test_fmt_doubles_lanes);
     tcase_add_test(tc, test_oracle_digit_point_grid);
     tcase_add_test(tc, test_oracle_exact_products);
     tcase_add_test(tc, test_oracle_bound_on_decimal);
