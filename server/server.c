@@ -71,10 +71,13 @@
  * --cache-write-share of one core (so that under a load of distinct requests persisting
  * never takes the CPU the analyses need: the queue fills and results stay in memory). */
 #define WRITE_BATCH 16
-/* libmicrohttpd's memory per connection (its default): the request line and headers (up to
- * about half of it) and the reply headers. Bodies never go there (read incrementally). MHD
- * clears the used part between requests, so more costs every request a larger memset. */
-#define CONN_MEMORY (32 * 1024)
+/* libmicrohttpd's memory per connection: the request line and headers (it grows its read
+ * buffer into nearly all of it for them: ~15 KB are served) and the reply headers. Bodies
+ * never go there (read incrementally; a 4 MB body takes no longer than with 32 KiB). MHD
+ * starts the read buffer at half of it and clears the used part between requests: half its
+ * default of 32 KiB gave ~4 % more distinct small requests a second (4 alternating pairs,
+ * 43.7k -> 45.6k req/s) for less memset and cache. */
+#define CONN_MEMORY (16 * 1024)
 /* GET /metrics waits at most this long for the writes already answered to land. */
 #define METRICS_WAIT_US 500000
 

@@ -615,16 +615,16 @@ END_TEST
 START_TEST(test_header_sizes)
 {
     /* Expected (docs/guarantees.md, "request line + headers"): the per-connection memory of
-     * libmicrohttpd is 32 KiB, of which the headers may take about half: a 12 KB header (a
-     * large cookie) is served as usual (200), a 40 KB one answers 431 and the daemon keeps
-     * serving (the next request 200). */
+     * libmicrohttpd is 16 KiB, and the headers may take nearly all of it: a 12 KB header (a
+     * large cookie) is served as usual (200), a 17 KB one and a 40 KB one answer 431, and the
+     * daemon keeps serving (the next request 200). */
     server s;
     start(&s, NULL);
-    size_t n = 40000;
-    char *extra = malloc(n + 16);
+    const size_t pads[] = {12000, 17000, 40000};
+    char *extra = malloc(40000 + 16);
     http_resp r;
-    for (int pass = 0; pass < 2; pass++) {
-        size_t pad = pass == 0 ? 12000 : n;
+    for (int pass = 0; pass < 3; pass++) {
+        size_t pad = pads[pass];
         memcpy(extra, "X-Pad: ", 7);
         memset(extra + 7, 'a', pad);
         memcpy(extra + 7 + pad, "\r\n", 3);
