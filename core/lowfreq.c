@@ -159,8 +159,52 @@ static void absorb_roots(double complex *r, int count, double scale, int directi
     }
 }
 
+int core_lowfreq_poles_small(const core_ss *sys, double complex *poles)
+{
+    int n = sys->n;
+    if (n > 2)
+        return CORE_EINVAL;
+    if (n == 0)
+        return CORE_OK;
+    const double *A = sys->A;
+    for (int k = 0; k < n * n; k++)
+        if (!isfinite(A[k]))
+            return CORE_ENUMERIC; /* as dgeev refuses them */
+    if (n == 1) {
+        poles[0] = CMPLX(A[0], 0.0);
+        return CORE_OK;
+    }
+    /* A / 2^e with the largest entry in [1, 2): exact, and nothing below overflows */
+    double big = fmax(fmax(fabs(A[0]), fabs(A[1])), fmax(fabs(A[2]), fabs(A[3])));
+    if (big == 0.0) {
+        poles[0] = poles[1] = 0.0;
+        return CORE_OK;
+    }
+    int e = ilogb(big);
+    double a = scalbn(A[0], -e), b = scalbn(A[1], -e), c = scalbn(A[2], -e),
+           d = scalbn(A[3], -e);
+    /* the roots of s^2 - (a + d) s + (a d - b c): m +- sqrt(q), with m the mean of the
+     * diagonal and q = ((a - d) / 2)^2 + b c, which has no cancellation of (a + d)^2 against
+     * 4 (a d - b c) */
+    double m = 0.5 * (a + d), h = 0.5 * (a - d);
+    double q = fma(h, h, b * c);
+    if (q >= 0.0) {
+        /* the root of larger magnitude without cancellation, the other from the product */
+        double big_root = m + copysign(sqrt(q), m);
+        double det = fma(a, d, -b * c);
+        double other = big_root != 0.0 ? det / big_root : 0.0;
+        poles[0] = CMPLX(scalbn(big_root, e), 0.0);
+        poles[1] = CMPLX(scalbn(other, e), 0.0);
+    } else {
+        double im = sqrt(-q);
+        poles[0] = CMPLX(scalbn(m, e), scalbn(im, e));
+        poles[1] = CMPLX(scalbn(m, e), -scalbn(im, e));
+    }
+    return CORE_OK;
+}
+
 static int channel_shape_at(const core_ss *sys, int out_i, int in_j, double w_ref,
-                            channel_shape *shape)
+                            int closed_form, channel_shape *shape)
 {
     int n = sys->n;
     shape->order = 0;
@@ -181,7 +225,7 @@ static int channel_shape_at(const core_ss *sys, int out_i, int in_j, double w_re
         return CORE_ENOMEM;
     double scale = balanced_norm(sys);
     int nz = 0;
-    err = core_ss_poles(sys, roots);
+    err = closed_form && n <= 2 ? core_lowfreq_poles_small(sys, roots) : core_ss_poles(sys, roots);
     if (err != CORE_OK)
         goto free_roots;
     absorb_roots(roots, n, scale, -1, w_ref, shape);
@@ -197,7 +241,7 @@ free_roots:
 int core_lowfreq_asymptote(const core_ss *sys, int out_i, int in_j, int *order, double *K)
 {
     channel_shape shape;
-    int err = channel_shape_at(sys, out_i, in_j, 0.0, &shape);
+    int err = channel_shape_at(sys, out_i, in_j, 0.0, 0, &shape);
     *order = err == CORE_OK ? shape.order : 0;
     *K = err == CORE_OK ? shape.sign * exp(shape.log_abs) : 0.0;
     return err;
@@ -207,7 +251,7 @@ int core_lowfreq_phase_at(const core_ss *sys, int out_i, int in_j, double w_ref,
                           double *phase_deg)
 {
     channel_shape shape;
-    int err = channel_shape_at(sys, out_i, in_j, w_ref, &shape);
+    int err = channel_shape_at(sys, out_i, in_j, w_ref, 1, &shape);
     *phase_deg = 0.0;
     if (err == CORE_OK)
         *phase_deg = 90.0 * shape.order + (shape.sign < 0.0 ? 180.0 : 0.0) + shape.turn_deg;

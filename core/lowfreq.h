@@ -4,6 +4,8 @@
 #ifndef LTI_CORE_LOWFREQ_H
 #define LTI_CORE_LOWFREQ_H
 
+#include <complex.h>
+
 #include "core/core.h"
 #include "core/model.h"
 
@@ -25,6 +27,15 @@ int core_lowfreq_asymptote(const core_ss *sys, int out_i, int in_j, int *order, 
  * A response value at w_ref is placed on the 360-degree branch nearest this. */
 int core_lowfreq_phase_at(const core_ss *sys, int out_i, int in_j, double w_ref,
                           double *phase_deg);
+
+/* The poles of a model of order n <= 2 in closed form (CORE_EINVAL for n > 2), the ones
+ * core_lowfreq_phase_at uses: for n = 2, m +- sqrt(((a - d) / 2)^2 + b c) with m = (a + d) / 2
+ * after an exact power-of-two scaling, the real root of smaller magnitude as det A over the
+ * other. They agree with core_ss_poles (LAPACK's dgeev) to rounding, relative to the size of
+ * A (to about sqrt(eps) near a double root, as for any method), and cost ~50 operations
+ * instead of ~8,000 instructions: the phase anchor only picks a 360-degree branch, which
+ * rounding does not move. CORE_ENUMERIC for a non-finite entry. */
+int core_lowfreq_poles_small(const core_ss *sys, double complex *poles);
 
 /* Smallest and largest magnitude of the nonzero poles and zeros over every channel. *lo =
  * INFINITY and *hi = 0 when there are none. CORE_OK, CORE_ENOMEM or CORE_ENUMERIC. */

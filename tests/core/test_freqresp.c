@@ -3,14 +3,17 @@
  * branches, and the frequency grids. */
 #include <check.h>
 #include <complex.h>
+#include <float.h>
 #include <lapacke.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <time.h>
 
 #include "core/freqresp.h"
+#include "core/lowfreq.h"
 #include "core/model.h"
 #include "tests/core/util_ccf.h"
 #include "tests/core/util_rng.h"
@@ -463,6 +466,96 @@ START_TEST(test_cancel_and_invalid_grid)
 }
 END_TEST
 
+/* Orders pole pairs by real part, then imaginary part (for comparing two solvers). */
+static void sort_pair(double complex *r)
+{
+    if (creal(r[1]) < creal(r[0]) || (creal(r[1]) == creal(r[0]) && cimag(r[1]) < cimag(r[0]))) {
+        double complex t = r[0];
+        r[0] = r[1];
+        r[1] = t;
+    }
+}
+
+/* core_lowfreq_poles_small (the closed form core_lowfreq_phase_at uses for n <= 2) against
+ * closed forms, against LAPACK's dgeev (core_ss_poles) over 200,000 random 2x2 matrices of
+ * every scale and shape, and through core_bode's phase branches. Expected: the roots of
+ * s^2 + 0.7 s + 4 are -0.35 +- j sqrt(3.8775); dgeev agrees to a first-order perturbation
+ * bound, 64 eps |A| (1 + |A| / separation); a double integrator, an integrator with a
+ * lag, and s^2 - 1 take the phases -180, -90 - atan(w) and +180 (docs/requests.md: the
+ * branch of the low-frequency asymptote, +180 for a negative gain: 1/((s-1)(s+1)) is
+ * -1/(1 + w^2) at s = jw, and the poles at +1 and -1 turn it by opposite amounts). */
+START_TEST(test_lowfreq_poles_small)
+{
+    core_ss sys;
+    double complex r[2], want[2];
+    ck_assert_int_eq(core_ss_init(&sys, 2, 1, 1), CORE_OK);
+    const double companion[4] = {0.0, 1.0, -4.0, -0.7};
+    memcpy(sys.A, companion, sizeof companion);
+    ck_assert_int_eq(core_lowfreq_poles_small(&sys, r), CORE_OK);
+    sort_pair(r);
+    ck_assert_double_eq_tol(creal(r[0]), -0.35, 1e-15);
+    ck_assert_double_eq_tol(cimag(r[1]), sqrt(3.8775), 4e-16);
+    ck_assert_double_eq_tol(cimag(r[0]), -sqrt(3.8775), 4e-16);
+
+    uint64_t state = 4242;
+    long compared = 0;
+    for (int it = 0; it < 200000; it++) {
+        /* util_rng_uniform is uniform on [-1, 1) */
+        double scale = pow(10.0, 150.0 * util_rng_uniform(&state));
+        for (int k = 0; k < 4; k++) {
+            double u = util_rng_uniform(&state);
+            int shape = (int)(4.0 * (util_rng_uniform(&state) + 1.0));
+            sys.A[k] = shape == 0 ? 0.0 : shape == 1 ? 1.0 : u * scale;
+        }
+        if (it % 5 == 0)
+            sys.A[2] = 0.0; /* triangular */
+        if (it % 7 == 0)
+            sys.A[3] = sys.A[0]; /* equal diagonal */
+        ck_assert_int_eq(core_lowfreq_poles_small(&sys, r), CORE_OK);
+        ck_assert_int_eq(core_ss_poles(&sys, want), CORE_OK);
+        sort_pair(r);
+        sort_pair(want);
+        double norm = 0.0;
+        for (int k = 0; k < 4; k++)
+            norm = fmax(norm, fabs(sys.A[k]));
+        double sep = cabs(want[0] - want[1]);
+        if (!(sep > 1e-6 * norm))
+            continue; /* near a double root either solver is only sqrt(eps) accurate */
+        double tol = 64.0 * DBL_EPSILON * norm * (1.0 + norm / sep);
+        for (int k = 0; k < 2; k++)
+            ck_assert_msg(cabs(r[k] - want[k]) <= tol,
+                          "A = [%g %g; %g %g]: %g%+gi, dgeev %g%+gi", sys.A[0], sys.A[1],
+                          sys.A[2], sys.A[3], creal(r[k]), cimag(r[k]), creal(want[k]),
+                          cimag(want[k]));
+        compared++;
+    }
+    ck_assert_int_gt(compared, 150000);
+    sys.A[1] = NAN;
+    ck_assert_int_eq(core_lowfreq_poles_small(&sys, r), CORE_ENUMERIC);
+    core_ss_free(&sys);
+    ck_assert_int_eq(core_ss_init(&sys, 3, 1, 1), CORE_OK);
+    ck_assert_int_eq(core_lowfreq_poles_small(&sys, r), CORE_EINVAL);
+    core_ss_free(&sys);
+
+    /* the phase branches they choose */
+    const size_t nw = 9;
+    double w[9], ph[9];
+    double complex H[9];
+    core_grid_log(-2.0, 2.0, nw, w);
+    const double dens[3][3] = {{1.0, 0.0, 0.0}, {1.0, 1.0, 0.0}, {1.0, 0.0, -1.0}};
+    for (int c = 0; c < 3; c++) {
+        util_ccf_ss((double[]){1.0}, 1, (double *)dens[c], 3, &sys);
+        ck_assert_int_eq(core_freqresp(&sys, w, nw, H, NULL, NULL), CORE_OK);
+        ck_assert_int_eq(core_bode(&sys, w, nw, H, NULL, NULL, ph), CORE_OK);
+        for (size_t k = 0; k < nw; k++) {
+            double expect = c == 0 ? -180.0 : c == 1 ? -90.0 - atan(w[k]) * 180.0 / M_PI : 180.0;
+            ck_assert_double_eq_tol(ph[k], expect, 1e-9);
+        }
+        core_ss_free(&sys);
+    }
+}
+END_TEST
+
 static Suite *freqresp_suite(void)
 {
     Suite *s = suite_create("freqresp");
@@ -473,6 +566,7 @@ static Suite *freqresp_suite(void)
     tcase_add_test(tc, test_pole_on_axis);
     tcase_add_test(tc, test_phase_branches);
     tcase_add_test(tc, test_phase_branch_robust);
+    tcase_add_test(tc, test_lowfreq_poles_small);
     tcase_add_test(tc, test_unwrap_across_nonfinite);
     tcase_add_test(tc, test_grids_and_range);
     tcase_add_test(tc, test_cancel_and_invalid_grid);
