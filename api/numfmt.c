@@ -433,7 +433,8 @@ static inline __attribute__((always_inline)) void store_digits16(char *dst, digi
 #define NUMFMT_AVX2 1
 #define AVX2_TARGET __attribute__((target("avx2")))
 #define NUMFMT_AVX512 1
-#define AVX512_TARGET __attribute__((target("avx512f,avx512dq,avx512bw,avx512vl,avx512cd,avx512vbmi")))
+#define AVX512_TARGET \
+    __attribute__((target("avx512f,avx512dq,avx512bw,avx512vl,avx512cd,avx512vbmi")))
 
 /* make_digits16 for two numbers at once, one in each 128-bit half of an AVX2 register: the
  * same steps lane for lane (the halves never mix), so the same digits and counts. */
@@ -1171,11 +1172,11 @@ layout_x8(const double *x, size_t stride, const decimals8 *d, unsigned ok, size_
     return (size_t)(p - out);
 }
 
-/* Chunks of 8 that fmt_doubles_avx512 writes with the scalar code (in one call) after a
- * chunk with more
- * than 2 lanes the vector code left to it (integers, zeros, powers of two, subnormals) or
- * with more than 5 short decimals (time grids, which the scalar code's shortcut writes
- * faster), before it tries the vector code again: arrays tend to be all of a kind. */
+/* Chunks of 8 that fmt_doubles_avx512 hands to the scalar code (in one call) after a chunk
+ * with more than 2 lanes the vector code left to it (integers, zeros, powers of two,
+ * subnormals) or with more than 5 short decimals (time grids, which the scalar code's
+ * shortcut writes faster), before it tries the vector code again: arrays tend to be all of
+ * a kind. */
 #define SCALAR_CHUNKS 64
 
 /* api_fmt_doubles with AVX-512 (n >= 8): eight numbers at a time, the last ones padded. */

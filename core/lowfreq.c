@@ -225,7 +225,8 @@ static int channel_shape_at(const core_ss *sys, int out_i, int in_j, double w_re
         return CORE_ENOMEM;
     double scale = balanced_norm(sys);
     int nz = 0;
-    err = closed_form && n <= 2 ? core_lowfreq_poles_small(sys, roots) : core_ss_poles(sys, roots);
+    err = closed_form && n <= 2 ? core_lowfreq_poles_small(sys, roots)
+                                : core_ss_poles(sys, roots);
     if (err != CORE_OK)
         goto free_roots;
     absorb_roots(roots, n, scale, -1, w_ref, shape);
