@@ -885,7 +885,7 @@ static pthread_once_t layout_rows_once = PTHREAD_ONCE_INIT;
 static uint8_t layout_source(int i, int point)
 {
     enum { FIRST = 0, ZERO = 1, POINT = 2 };
-    int digit; /* 0 for the first, j for the j-th after it, -1 for a '0' */
+    int digit; /* 0 for the first, j for the j-th after it */
     if (point >= 1) {
         if (i == point)
             return POINT;

@@ -594,6 +594,37 @@ START_TEST(test_oracle_edges)
 }
 END_TEST
 
+/* x[0], x[stride], ... (n values) as api_fmt_double writes each, joined by commas, into out;
+ * returns the length. */
+static size_t joined_singles(const double *x, size_t n, size_t stride, char *out)
+{
+    size_t w = 0;
+    for (size_t i = 0; i < n; i++) {
+        char one[API_FMT_DOUBLE_MAX];
+        size_t len = api_fmt_double(x[i * stride], one);
+        if (i > 0)
+            out[w++] = ',';
+        memcpy(out + w, one, len);
+        w += len;
+    }
+    return w;
+}
+
+/* The same with the oracle's text for each value. */
+static size_t joined_oracle(const double *x, size_t n, size_t stride, char *out)
+{
+    size_t w = 0;
+    for (size_t i = 0; i < n; i++) {
+        char one[64];
+        oracle(x[i * stride], one, sizeof one);
+        if (i > 0)
+            out[w++] = ',';
+        memcpy(out + w, one, strlen(one));
+        w += strlen(one);
+    }
+    return w;
+}
+
 /* api_fmt_doubles is api_fmt_double joined with commas, within API_FMT_DOUBLES_MAX(n)
  * bytes, whatever mix of short and long values comes (it stops trying the short-decimal
  * shortcut after misses and probes it again), with strides, and for n = 0. */
@@ -612,15 +643,7 @@ START_TEST(test_fmt_doubles)
                           : (i % 3 == 0 ? i / 8.0 : (i % 3 == 1 ? u * 1e30 : NAN));
     }
     for (size_t stride = 1; stride <= 2; stride++) {
-        size_t n = (2 * N) / stride, w = 0;
-        char one[API_FMT_DOUBLE_MAX];
-        for (size_t i = 0; i < n; i++) {
-            size_t len = api_fmt_double(x[i * stride], one);
-            if (i > 0)
-                want[w++] = ',';
-            memcpy(want + w, one, len);
-            w += len;
-        }
+        size_t n = (2 * N) / stride, w = joined_singles(x, n, stride, want);
         memset(got, 'X', sizeof got);
         size_t len = api_fmt_doubles(x, n, stride, got);
         ck_assert_uint_eq(len, w);
@@ -846,16 +869,10 @@ START_TEST(test_exact_buffers)
     static double x[70];
     static char expect[API_FMT_DOUBLES_MAX(70)];
     for (size_t n = 0; n <= 70; n++) {
-        size_t w = 0;
-        for (size_t i = 0; i < n; i++) {
-            /* mostly the longest, with a time-grid run in the middle (short decimals) */
+        /* mostly the longest, with a time-grid run in the middle (short decimals) */
+        for (size_t i = 0; i < n; i++)
             x[i] = i >= 20 && i < 36 ? (double)i / 100.0 : longest[(i * 7 + n) % nl];
-            oracle(x[i], want, sizeof want);
-            if (i > 0)
-                expect[w++] = ',';
-            memcpy(expect + w, want, strlen(want));
-            w += strlen(want);
-        }
+        size_t w = joined_oracle(x, n, 1, expect);
         char *out = malloc(API_FMT_DOUBLES_MAX(n));
         ck_assert_ptr_nonnull(out);
         size_t len = api_fmt_doubles(x, n, 1, out);
@@ -883,15 +900,7 @@ START_TEST(test_fmt_doubles_every_length)
     }
     for (size_t start = 0; start < 20; start++) {
         for (size_t n = 1; n <= 70; n++) {
-            size_t w = 0;
-            char one[API_FMT_DOUBLE_MAX];
-            for (size_t i = 0; i < n; i++) {
-                size_t len = api_fmt_double(x[start + i], one);
-                if (i > 0)
-                    want[w++] = ',';
-                memcpy(want + w, one, len);
-                w += len;
-            }
+            size_t w = joined_singles(x + start, n, 1, want);
             size_t len = api_fmt_doubles(x + start, n, 1, got);
             ck_assert_uint_eq(len, w);
             ck_assert_int_eq(memcmp(got, want, w), 0);
@@ -922,15 +931,7 @@ START_TEST(test_fmt_doubles_oracle)
                           : (i % 2 ? (double)(splitmix64(&state) >> (11 + i % 53)) : u - 0.5);
     }
     for (size_t stride = 1; stride <= 3; stride++) {
-        size_t n = N / stride, w = 0;
-        for (size_t i = 0; i < n; i++) {
-            char want[64];
-            oracle(x[i * stride], want, sizeof want);
-            if (i > 0)
-                expect[w++] = ',';
-            memcpy(expect + w, want, strlen(want));
-            w += strlen(want);
-        }
+        size_t n = N / stride, w = joined_oracle(x, n, stride, expect);
         size_t len = api_fmt_doubles(x, n, stride, got);
         ck_assert_uint_eq(len, w);
         ck_assert_int_eq(memcmp(got, expect, w), 0);
@@ -1016,15 +1017,7 @@ START_TEST(test_fmt_doubles_lanes)
         size_t at = (size_t)(splitmix64(&state) % (n - 3 * LEN));
         for (size_t i = 0; i < len * stride; i++)
             x[i] = run ? pool[at + i] : pool[splitmix64(&state) % n];
-        size_t w = 0;
-        for (size_t i = 0; i < len; i++) {
-            char one[API_FMT_DOUBLE_MAX];
-            size_t l = api_fmt_double(x[i * stride], one);
-            if (i > 0)
-                want[w++] = ',';
-            memcpy(want + w, one, l);
-            w += l;
-        }
+        size_t w = joined_singles(x, len, stride, want);
         size_t l = api_fmt_doubles(x, len, stride, got);
         ck_assert_uint_eq(l, w);
         ck_assert_int_eq(memcmp(got, want, w), 0);
@@ -1033,16 +1026,9 @@ START_TEST(test_fmt_doubles_lanes)
     ck_assert_int_gt(checked, 40000 * 10);
     /* the oracle, 24 random values at a time */
     for (int round = 0; round < 2000; round++) {
-        size_t w = 0;
-        for (size_t i = 0; i < 24; i++) {
+        for (size_t i = 0; i < 24; i++)
             x[i] = pool[splitmix64(&state) % n];
-            char one[64];
-            oracle(x[i], one, sizeof one);
-            if (i > 0)
-                want[w++] = ',';
-            memcpy(want + w, one, strlen(one));
-            w += strlen(one);
-        }
+        size_t w = joined_oracle(x, 24, 1, want);
         size_t l = api_fmt_doubles(x, 24, 1, got);
         ck_assert_uint_eq(l, w);
         ck_assert_int_eq(memcmp(got, want, w), 0);
