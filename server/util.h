@@ -11,6 +11,10 @@ int64_t srv_monotonic_ms(void);
 int64_t srv_monotonic_us(void);
 /* Wall clock in microseconds since the epoch. */
 int64_t srv_realtime_us(void);
+/* The calling thread's CPU time in microseconds (CLOCK_THREAD_CPUTIME_ID); 0 if unknown. */
+int64_t srv_thread_cpu_us(void);
+/* The CLOCK_REALTIME time us microseconds from now, as pthread_cond_timedwait takes it. */
+struct timespec srv_realtime_after(int64_t us);
 
 /* Formats a wall-clock time given in microseconds since the epoch as RFC 3339 UTC with
  * milliseconds, "2026-01-02T03:04:05.678Z", into buf (at least 32 bytes). Returns buf. */

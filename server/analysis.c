@@ -1,0 +1,212 @@
+/* The worker side of a synchronous analysis: parse and validate the request (api), key it,
+ * look it up in the cache, run it (core, through api) under its deadline, offer the result
+ * to the cache and hand the reply back to the HTTP thread. Also the HTTP thread's shortcut
+ * that answers a repeated request by its exact bytes before any worker sees it. */
+#include <stdatomic.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "api/sha256.h"
+#include "server/internal.h"
+#include "server/util.h"
+
+/* A job's progress is written to its row at most this often. */
+#define PROGRESS_INTERVAL_US 250000
+/* Bodies up to this size are looked up by their exact bytes on the HTTP thread. */
+#define EXACT_MAX_BODY 65536
+
+int srv_run_poll(void *user, double progress)
+{
+    srv_run_ctl *c = user;
+    if (atomic_load(&c->srv->hard_stop)) {
+        c->stopped = 1;
+        return 1;
+    }
+    if (c->slot != NULL && atomic_load(&c->slot->cancel)) {
+        c->cancelled = 1;
+        return 1;
+    }
+    int64_t now = srv_monotonic_us();
+    if (now > c->deadline_us) {
+        c->timed_out = 1;
+        return 1;
+    }
+    if (c->job_id != NULL && c->store != NULL && now - c->last_write_us >= PROGRESS_INTERVAL_US) {
+        c->last_write_us = now;
+        srv_job_progress(c->store, c->job_id, progress);
+    }
+    return 0;
+}
+
+/* Fills rq->exact: SHA-256 over the analysis name, the format and the body bytes, each part
+ * ended by a NUL so that no two different requests share the text hashed. */
+static void exact_digest(srv_request *rq)
+{
+    api_sha256 h;
+    uint8_t d[32];
+    static const char hex[] = "0123456789abcdef";
+    char fmt = (char)('0' + (int)rq->fmt);
+    api_sha256_init(&h);
+    api_sha256_update(&h, rq->analysis, strlen(rq->analysis) + 1);
+    api_sha256_update(&h, &fmt, 1);
+    api_sha256_update(&h, "", 1);
+    api_sha256_update(&h, rq->body, rq->len);
+    api_sha256_final(&h, d);
+    for (int i = 0; i < 32; i++) {
+        rq->exact[2 * i] = hex[d[i] >> 4];
+        rq->exact[2 * i + 1] = hex[d[i] & 15];
+    }
+    rq->exact[64] = '\0';
+}
+
+/* A lookup, never an analysis: 304 when If-None-Match names the ETag, else the stored bytes
+ * with X-Cache: hit, exactly as the worker would answer. Replies to be compressed go
+ * through a worker. */
+int srv_answer_from_memory(srv_server *s, srv_request *rq)
+{
+    if (!srv_cache_by_bytes(s->cache) || rq->route == SRV_ROUTE_JOBS ||
+        rq->cache == SRV_CACHE_NONE || rq->len > EXACT_MAX_BODY || srv_db_failed(s->db))
+        return 0;
+    exact_digest(rq);
+    if (rq->cache != SRV_CACHE_USE)
+        return 0;
+    char key[65];
+    if (!srv_cache_alias(s->cache, rq->exact, key))
+        return 0;
+    char etag[68];
+    snprintf(etag, sizeof etag, "\"%s\"", key);
+    if (rq->if_none_match != NULL && srv_etag_matches(rq->if_none_match, etag)) {
+        memcpy(rq->etag, etag, sizeof etag);
+        rq->vary = 1;
+        srv_reply_set(rq, 304, NULL, NULL, 0);
+        return 1;
+    }
+    if (rq->gzip_ok)
+        return 0;
+    srv_body *body = NULL;
+    if (srv_cache_lookup(s->cache, NULL, key, NULL, &body, rq->ctype_buf, sizeof rq->ctype_buf,
+                         NULL) != 1)
+        return 0;
+    memcpy(rq->etag, etag, sizeof etag);
+    rq->vary = 1;
+    srv_reply_set_shared(rq, 200, rq->ctype_buf, body);
+    rq->xcache = "hit";
+    return 1;
+}
+
+void srv_analysis_run(srv_task *task, int worker)
+{
+    srv_request *rq = (srv_request *)task;
+    srv_server *s = rq->srv;
+    srv_worker *w = &s->workers[worker];
+    api_call *call = NULL;
+    api_reply r = {0};
+    rq->vary = 1;
+    srv_body_home_drain(&w->home);   /* the replies released since this worker's last task */
+
+    if (atomic_load(&s->hard_stop)) {
+        srv_reply_problem(rq, 503, "Shutting down", "The service is stopping; try again "
+                          "shortly.");
+        rq->retry_after = 2;
+        goto done;
+    }
+    if (api_prepare(rq->analysis, rq->body, rq->len, &s->limits, &call, &r) != 0) {
+        srv_reply_take(rq, &r);
+        goto done;
+    }
+    char key[65];
+    int keyed = api_call_key(call, rq->fmt, key) == 0;
+    if (keyed)
+        snprintf(rq->etag, sizeof rq->etag, "\"%s\"", key);
+    if (keyed && rq->if_none_match != NULL && srv_etag_matches(rq->if_none_match, rq->etag)) {
+        srv_reply_set(rq, 304, NULL, NULL, 0);
+        goto free_call;
+    }
+
+    srv_store *wst = srv_db_slot(s->db, worker);
+    srv_store *st = rq->cache == SRV_CACHE_NONE || !keyed ? NULL : wst;
+    rq->xcache = "bypass";
+    if (st != NULL && rq->cache == SRV_CACHE_USE) {
+        srv_body *hit = NULL;
+        int found = srv_cache_lookup(s->cache, st, key, rq->exact, &hit, rq->ctype_buf,
+                                     sizeof rq->ctype_buf, &w->home);
+        if (found == 1) {
+            srv_reply_set_shared(rq, 200, rq->ctype_buf, hit);
+            rq->xcache = "hit";
+            goto compress;
+        }
+        if (found < 0)
+            st = NULL;   /* answer uncached (the store error is counted) */
+    } else if (st == NULL) {
+        srv_metrics_cache(s->metrics, SRV_CACHE_BYPASS, 1);
+    }
+
+    /* The analysis's CPU time matters only to the cache's admission of results while its
+     * writer is behind. The thread's CPU clock (a system call) is read once per analysis, at
+     * its end: the reading at the end of this worker's previous analysis stands for the
+     * start (a waiting worker's clock stands still). The cost then also counts what the
+     * worker did in between (this request's parsing and lookups, the previous one's
+     * bookkeeping, hits it answered): microseconds against a threshold of milliseconds,
+     * and counting too much only keeps a result. */
+    int timed = srv_cache_times_cost(s->cache);
+    if (timed && w->cpu_mark_us == 0)
+        w->cpu_mark_us = srv_thread_cpu_us();
+    srv_run_ctl c = {.srv = s, .deadline_us = srv_monotonic_us() +
+                                              (int64_t)s->cfg->request_timeout_s * 1000000};
+    core_ctl ctl = {.poll = srv_run_poll, .user = &c};
+    api_run(call, rq->fmt, &ctl, &r);
+    int64_t cost_us = 0;
+    if (timed) {
+        int64_t now_us = srv_thread_cpu_us();
+        cost_us = now_us - w->cpu_mark_us;
+        w->cpu_mark_us = now_us;
+    }
+    if (c.stopped || c.timed_out) {
+        api_reply_free(&r);
+        if (c.stopped)
+            srv_reply_problem(rq, 503, "Shutting down", "The service stopped before the "
+                              "analysis finished; try again shortly.");
+        else
+            srv_reply_problem(rq, 503, "Analysis too long", "The analysis ran past the "
+                              "request timeout; submit it as a job (POST /v1/jobs) instead.");
+        rq->retry_after = 2;
+        rq->etag[0] = '\0';
+        rq->xcache = NULL;
+        goto free_call;
+    }
+    int ok = r.status == 200;
+    const char *ctype = r.content_type;
+    srv_reply_take(rq, &r);
+    if (!ok) {
+        rq->etag[0] = '\0';
+        rq->xcache = NULL;
+        goto free_call;
+    }
+    if (st != NULL) {
+        /* the reply and every cache tier share the one result */
+        srv_body *shared = srv_reply_share(rq, &w->home);
+        if (srv_cache_offer(s->cache, st, key, rq->exact, ctype, rq->rbody, rq->rlen, shared,
+                            cost_us) == SRV_CACHE_CACHED)
+            rq->xcache = "miss";
+    } else if (rq->cache != SRV_CACHE_NONE && wst != NULL) {
+        /* the lookup failed: counted above */
+        srv_metrics_cache(s->metrics, SRV_CACHE_BYPASS, 1);
+    }
+compress:
+    srv_http_compress(rq);
+free_call:
+    api_call_free(call);
+done:
+    api_reply_free(&r);
+    srv_http_resume(rq);
+}
+
+void srv_request_drop(srv_task *task)
+{
+    srv_request *rq = (srv_request *)task;
+    srv_reply_problem(rq, 503, "Shutting down", "The service is stopping; try again shortly.");
+    rq->retry_after = 2;
+    rq->close = 1;
+    srv_http_resume(rq);
+}

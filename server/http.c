@@ -1,0 +1,577 @@
+/* The libmicrohttpd side of the daemon: routing, the checks of a request's method,
+ * headers, authorization and body size, CORS, reading the body, handing the exchange to a
+ * worker (suspending its connection) and sending the reply with its headers, gzip
+ * included. What an exchange asks is answered elsewhere: ops.c (operators, page),
+ * analysis.c and jobs.c (on the workers). */
+#include <errno.h>
+#include <microhttpd.h>
+#include <pthread.h>
+#include <sched.h>
+#include <stdatomic.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+#include <sys/socket.h>
+#include <zlib.h>
+
+#include "server/assets.h"
+#include "server/internal.h"
+#include "server/log.h"
+#include "server/util.h"
+
+#if defined(__linux__) && !defined(SCHED_BATCH)
+#define SCHED_BATCH 3   /* <linux/sched.h>; glibc declares it only with _GNU_SOURCE */
+#endif
+
+/* libmicrohttpd's memory per connection: the request line and headers (it grows its read
+ * buffer into nearly all of it for them: ~15 KB are served) and the reply headers. Bodies
+ * never go there (read incrementally; a 4 MB body takes no longer than with 32 KiB). MHD
+ * starts the read buffer at half of it and clears the used part between requests: half its
+ * default of 32 KiB gave ~4 % more distinct small requests a second (4 alternating pairs,
+ * 43.7k -> 45.6k req/s) for less memset and cache. */
+#define CONN_MEMORY (16 * 1024)
+
+/* Compresses in as a gzip member. 0, or -1 (out of memory / zlib failure). */
+static int gzip_bytes(const char *in, size_t len, char **out, size_t *outlen)
+{
+    z_stream z;
+    memset(&z, 0, sizeof z);
+    if (deflateInit2(&z, 6, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY) != Z_OK)
+        return -1;
+    uLong bound = deflateBound(&z, (uLong)len);
+    char *buf = malloc(bound + 1);
+    int rc = -1;
+    if (buf == NULL)
+        goto end;
+    z.next_in = (Bytef *)(uintptr_t)in;
+    z.avail_in = (uInt)len;
+    z.next_out = (Bytef *)buf;
+    z.avail_out = (uInt)bound;
+    if (deflate(&z, Z_FINISH) != Z_STREAM_END) {
+        free(buf);
+        goto end;
+    }
+    *out = buf;
+    *outlen = z.total_out;
+    rc = 0;
+end:
+    deflateEnd(&z);
+    return rc;
+}
+
+/* The Origin to echo if --cors-origin allows it, else NULL. */
+static const char *cors_match(const srv_config *cfg, const char *origin)
+{
+    if (cfg->cors_origin == NULL)
+        return NULL;
+    if (strcmp(cfg->cors_origin, "*") == 0)
+        return "*";
+    if (origin == NULL || !srv_list_has(cfg->cors_origin, origin, 1))
+        return NULL;
+    return origin;
+}
+
+static void add_header(struct MHD_Response *resp, const char *name, const char *value)
+{
+    MHD_add_response_header(resp, name, value);
+}
+
+/* MHD's free callback of a response made from shared bytes: drops its reference. */
+static void release_shared(void *cls)
+{
+    srv_body_release(cls);
+}
+
+enum MHD_Result srv_http_send(srv_request *rq)
+{
+    char *body = rq->rbody;
+    srv_body *shared = rq->rshared;
+    size_t len = rq->rlen;
+    rq->rbody = NULL;
+    rq->rshared = NULL;
+    struct MHD_Response *resp;
+    if (shared != NULL)
+        resp = MHD_create_response_from_buffer_with_free_callback_cls(len, body, release_shared,
+                                                                      shared);
+    else if (body != NULL)
+        resp = MHD_create_response_from_buffer(len, body, MHD_RESPMEM_MUST_FREE);
+    else
+        resp = MHD_create_response_from_buffer(0, (void *)"", MHD_RESPMEM_PERSISTENT);
+    if (resp == NULL) {
+        /* (MHD calls no free callback for a response it could not make) */
+        if (shared != NULL)
+            srv_body_release(shared);
+        else
+            free(body);
+        return MHD_NO;
+    }
+    if (rq->ctype != NULL && rq->status != 304 && rq->status != 204)
+        add_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, rq->ctype);
+    if (rq->gzipped)
+        add_header(resp, MHD_HTTP_HEADER_CONTENT_ENCODING, "gzip");
+    if (rq->vary)
+        add_header(resp, MHD_HTTP_HEADER_VARY, "Accept, Accept-Encoding");
+    if (rq->etag[0] != '\0')
+        add_header(resp, MHD_HTTP_HEADER_ETAG, rq->etag);
+    if (rq->xcache != NULL)
+        add_header(resp, "X-Cache", rq->xcache);
+    if (rq->location[0] != '\0')
+        add_header(resp, MHD_HTTP_HEADER_LOCATION, rq->location);
+    if (rq->retry_after > 0) {
+        char ra[16];
+        snprintf(ra, sizeof ra, "%d", rq->retry_after);
+        add_header(resp, MHD_HTTP_HEADER_RETRY_AFTER, ra);
+    }
+    if (rq->allow != NULL)
+        add_header(resp, MHD_HTTP_HEADER_ALLOW, rq->allow);
+    if (rq->www_auth)
+        add_header(resp, MHD_HTTP_HEADER_WWW_AUTHENTICATE, "Bearer realm=\"ltid\"");
+    if (rq->csp != NULL) {
+        add_header(resp, "Content-Security-Policy", rq->csp);
+        add_header(resp, MHD_HTTP_HEADER_CACHE_CONTROL, "no-cache");
+    }
+    if (rq->close)
+        add_header(resp, MHD_HTTP_HEADER_CONNECTION, "close");
+    if (rq->status >= 400)
+        add_header(resp, MHD_HTTP_HEADER_CACHE_CONTROL, "no-store");
+    /* no content sniffing of any answer; a page is never framed and sends no referrer on */
+    add_header(resp, "X-Content-Type-Options", "nosniff");
+    if (rq->ctype != NULL && strncmp(rq->ctype, "text/html", 9) == 0) {
+        if (rq->csp == NULL)   /* the API list served when the page is not built in */
+            add_header(resp, "Content-Security-Policy", SRV_ASSET_CSP);
+        add_header(resp, "X-Frame-Options", "DENY");
+        add_header(resp, "Referrer-Policy", "no-referrer");
+    }
+    if (rq->cors_origin != NULL) {
+        add_header(resp, "Access-Control-Allow-Origin", rq->cors_origin);
+        if (strcmp(rq->cors_origin, "*") != 0)
+            add_header(resp, MHD_HTTP_HEADER_VARY, "Origin");
+        add_header(resp, "Access-Control-Expose-Headers",
+                   "ETag, X-Cache, Location, Retry-After, Content-Encoding");
+        if (rq->preflight) {
+            add_header(resp, "Access-Control-Allow-Methods", rq->allow ? rq->allow : "GET");
+            add_header(resp, "Access-Control-Allow-Headers",
+                       "Content-Type, Authorization, Accept, If-None-Match, Cache-Control");
+            add_header(resp, "Access-Control-Max-Age", "600");
+        }
+    }
+    rq->rlen = len;   /* kept for the access log */
+    enum MHD_Result ret = MHD_queue_response(rq->mc, (unsigned)rq->status, resp);
+    MHD_destroy_response(resp);
+    rq->responded = 1;
+    return ret;
+}
+
+enum MHD_Result srv_http_problem(srv_request *rq, int status, const char *title,
+                                 const char *detail)
+{
+    srv_reply_problem(rq, status, title, detail);
+    return srv_http_send(rq);
+}
+
+static enum MHD_Result respond_json_static(srv_request *rq, int status, const char *json)
+{
+    char *b = srv_strdup(json);
+    if (b == NULL)
+        return MHD_NO;
+    srv_reply_set(rq, status, CT_JSON, b, strlen(b));
+    return srv_http_send(rq);
+}
+
+static const char *header(struct MHD_Connection *mc, const char *name)
+{
+    return MHD_lookup_connection_value(mc, MHD_HEADER_KIND, name);
+}
+
+/* Routes the path; *allow gets the methods the route takes, *analysis the analysis name. */
+static srv_route route_of(const char *url, const char **allow, const char **analysis,
+                          const char **job_id)
+{
+    *analysis = NULL;
+    *job_id = NULL;
+    *allow = "GET, HEAD";
+    if (strcmp(url, "/") == 0 || srv_asset_find(url) != NULL)
+        return SRV_ROUTE_INDEX;
+    if (strcmp(url, "/healthz") == 0)
+        return SRV_ROUTE_HEALTHZ;
+    if (strcmp(url, "/readyz") == 0)
+        return SRV_ROUTE_READYZ;
+    if (strcmp(url, "/metrics") == 0)
+        return SRV_ROUTE_METRICS;
+    if (strcmp(url, "/openapi.json") == 0)
+        return SRV_ROUTE_OPENAPI;
+    if (strncmp(url, "/v1/", 4) != 0)
+        return SRV_ROUTE_OTHER;
+    const char *rest = url + 4;
+    if (strcmp(rest, "jobs") == 0) {
+        *allow = "POST";
+        return SRV_ROUTE_JOBS;
+    }
+    if (strncmp(rest, "jobs/", 5) == 0 && srv_jobs_valid_id(rest + 5)) {
+        *allow = "GET, HEAD, DELETE";
+        *job_id = rest + 5;
+        return SRV_ROUTE_JOB;
+    }
+    const char *const *names = api_analysis_names();
+    for (int i = 0; names[i] != NULL && i < 16; i++) {
+        if (strcmp(rest, names[i]) == 0) {
+            *allow = "POST";
+            *analysis = names[i];
+            return (srv_route)(SRV_ROUTE_ANALYSIS + i);
+        }
+    }
+    return SRV_ROUTE_OTHER;
+}
+
+static int method_allowed(const char *allow, const char *method)
+{
+    return srv_list_has(allow, method, 1);
+}
+
+static int authorized(const srv_server *s, struct MHD_Connection *mc)
+{
+    const char *token = s->cfg->api_token;
+    if (token == NULL)
+        return 1;
+    const char *auth = header(mc, MHD_HTTP_HEADER_AUTHORIZATION);
+    if (auth == NULL || strncasecmp(auth, "Bearer ", 7) != 0)
+        return 0;
+    const char *given = auth + 7;
+    while (*given == ' ')
+        given++;
+    return srv_consttime_equal(given, strlen(given), token, strlen(token));
+}
+
+/* The HTTP threads run under SCHED_BATCH (Linux): a thread woken by a worker's resume then
+ * does not preempt a worker in the middle of an analysis; it runs when a core frees up or at
+ * the scheduler's next tick (the policy changes only wake-up preemption, not the fair share).
+ * Measured with wrk on distinct 200-point bode requests: ~12% more requests a second and ~10%
+ * less CPU per request (fewer involuntary context switches), the same p99, and the same p99
+ * of cache hits while long lsim requests keep both workers busy. Set once per thread, on its
+ * first request (libmicrohttpd 0.9.75 has no thread-start hook). Best effort. */
+static void http_thread_policy(void)
+{
+#ifdef SCHED_BATCH
+    static _Thread_local int set;
+    if (set)
+        return;
+    set = 1;
+    struct sched_param sp = {0};
+    if (pthread_setschedparam(pthread_self(), SCHED_BATCH, &sp) != 0)
+        srv_log(SRV_LOG_DEBUG, "HTTP thread: SCHED_BATCH refused; left as it was");
+#endif
+}
+
+static enum MHD_Result first_call(srv_server *s, srv_request *rq, const char *url,
+                                  const char *method)
+{
+    http_thread_policy();
+    struct MHD_Connection *mc = rq->mc;
+    const char *allow, *analysis, *job_id;
+    rq->route = route_of(url, &allow, &analysis, &job_id);
+    rq->analysis = analysis;
+    rq->cors_origin = cors_match(s->cfg, header(mc, "Origin"));
+
+    if (atomic_load(&s->draining)) {
+        rq->close = 1;
+        rq->retry_after = 2;
+        return srv_http_problem(rq, 503, "Shutting down", "The service is stopping; try "
+                               "again shortly.");
+    }
+    if (rq->route == SRV_ROUTE_OTHER)
+        return srv_http_problem(rq, 404, "Not found", "No such resource; see /openapi.json.");
+    if (strcmp(method, "OPTIONS") == 0) {
+        rq->allow = rq->route == SRV_ROUTE_JOB ? "GET, HEAD, DELETE, OPTIONS"
+                    : strcmp(allow, "POST") == 0 ? "POST, OPTIONS" : "GET, HEAD, OPTIONS";
+        rq->preflight = 1;
+        srv_reply_set(rq, 204, NULL, NULL, 0);
+        return srv_http_send(rq);
+    }
+    if (!method_allowed(allow, method)) {
+        rq->allow = allow;
+        char detail[128];
+        snprintf(detail, sizeof detail, "%s takes %s.", url, allow);
+        return srv_http_problem(rq, 405, "Method not allowed", detail);
+    }
+    int v1 = strncmp(url, "/v1/", 4) == 0;
+    if (v1 && !authorized(s, mc)) {
+        rq->www_auth = 1;
+        return srv_http_problem(rq, 401, "Unauthorized", "This service needs "
+                               "Authorization: Bearer <token>.");
+    }
+    switch (rq->route) {
+    case SRV_ROUTE_INDEX:
+        return srv_ops_index(rq, url);
+    case SRV_ROUTE_HEALTHZ:
+        return respond_json_static(rq, 200, "{\"status\":\"ok\"}");
+    case SRV_ROUTE_READYZ:
+        return srv_ops_readyz(rq);
+    case SRV_ROUTE_METRICS:
+        return srv_ops_metrics(rq);
+    case SRV_ROUTE_OPENAPI:
+        return respond_json_static(rq, 200, api_openapi_json());
+    case SRV_ROUTE_JOB:
+        return srv_jobs_handle(rq, job_id, strcmp(method, "DELETE") == 0);
+    default:
+        break;
+    }
+    /* POST of an analysis or a job: check the headers now, read the body next. */
+    if (!srv_is_json_content_type(header(mc, MHD_HTTP_HEADER_CONTENT_TYPE)))
+        return srv_http_problem(rq, 415, "Unsupported media type",
+                               "Send the request as Content-Type: application/json.");
+    int fmt = srv_accept_format(header(mc, MHD_HTTP_HEADER_ACCEPT));
+    if (fmt < 0 || (fmt == API_FORMAT_CSV && rq->route == SRV_ROUTE_JOBS))
+        return srv_http_problem(rq, 406, "Not acceptable",
+                               "Responses are application/json or, for analyses, text/csv.");
+    rq->fmt = (api_format)fmt;
+    const char *cl = header(mc, MHD_HTTP_HEADER_CONTENT_LENGTH);
+    if (cl != NULL) {
+        unsigned long long n = strtoull(cl, NULL, 10);
+        if (n > s->cfg->max_body) {
+            char detail[128];
+            snprintf(detail, sizeof detail, "The body (%llu bytes) is over the limit of %zu "
+                     "bytes.", n, s->cfg->max_body);
+            rq->close = 1;
+            return srv_http_problem(rq, 413, "Request too large", detail);
+        }
+        if (n > 0) {
+            rq->body = malloc((size_t)n + 1);
+            if (rq->body == NULL)
+                return srv_http_problem(rq, 503, "Out of memory", "Try again later.");
+            rq->cap = (size_t)n + 1;
+        }
+    }
+    int no_db = 0;
+    if (rq->route == SRV_ROUTE_JOBS) {
+        no_db = srv_db_front_acquire(s->db) == NULL;
+        srv_db_front_release(s->db);
+    }
+    if (no_db) {
+        rq->retry_after = 30;
+        return srv_http_problem(rq, 503, "Database unavailable", "Jobs need the database, "
+                               "which cannot be used now; synchronous analyses still work.");
+    }
+    const char *ae = header(mc, MHD_HTTP_HEADER_ACCEPT_ENCODING);
+    rq->gzip_ok = ae != NULL && srv_accepts_gzip(ae);
+    rq->cache = srv_cache_control(header(mc, MHD_HTTP_HEADER_CACHE_CONTROL),
+                                    header(mc, MHD_HTTP_HEADER_PRAGMA));
+    const char *inm = header(mc, MHD_HTTP_HEADER_IF_NONE_MATCH);
+    if (inm != NULL) {
+        rq->if_none_match = srv_strdup(inm);
+        if (rq->if_none_match == NULL)
+            return srv_http_problem(rq, 503, "Out of memory", "Try again later.");
+    }
+    return MHD_YES;
+}
+
+/* 1 if the request announces a body (a nonzero Content-Length, or chunked). */
+static int has_body(struct MHD_Connection *mc)
+{
+    const char *cl = header(mc, MHD_HTTP_HEADER_CONTENT_LENGTH);
+    if (cl != NULL && strtoull(cl, NULL, 10) > 0)
+        return 1;
+    return header(mc, MHD_HTTP_HEADER_TRANSFER_ENCODING) != NULL;
+}
+
+static int append_body(srv_server *s, srv_request *rq, const char *data, size_t n)
+{
+    if (rq->too_big)
+        return 0;
+    if (rq->len + n > s->cfg->max_body) {
+        rq->too_big = 1;
+        free(rq->body);
+        rq->body = NULL;
+        rq->len = rq->cap = 0;
+        return 0;
+    }
+    if (rq->len + n + 1 > rq->cap) {
+        size_t cap = rq->cap ? rq->cap : 4096;
+        while (cap < rq->len + n + 1)
+            cap *= 2;
+        if (cap > s->cfg->max_body + 1)
+            cap = s->cfg->max_body + 1;
+        char *b = realloc(rq->body, cap);
+        if (b == NULL)
+            return -1;
+        rq->body = b;
+        rq->cap = cap;
+    }
+    memcpy(rq->body + rq->len, data, n);
+    rq->len += n;
+    rq->body[rq->len] = '\0';
+    return 0;
+}
+
+static enum MHD_Result dispatch(srv_server *s, srv_request *rq)
+{
+    if (rq->too_big) {
+        char detail[128];
+        snprintf(detail, sizeof detail, "The body is over the limit of %zu bytes.",
+                 s->cfg->max_body);
+        rq->close = 1;
+        return srv_http_problem(rq, 413, "Request too large", detail);
+    }
+    if (rq->body == NULL) {
+        rq->body = srv_strdup("");
+        if (rq->body == NULL)
+            return MHD_NO;
+    }
+    if (srv_answer_from_memory(s, rq))
+        return srv_http_send(rq);
+    rq->task.run = rq->route == SRV_ROUTE_JOBS ? srv_jobs_submit : srv_analysis_run;
+    rq->task.drop = srv_request_drop;
+    /* Suspend first: the worker may resume before srv_pool_submit even returns. */
+    MHD_suspend_connection(rq->mc);
+    int rc = srv_pool_submit(s->pool, &rq->task, 0);
+    if (rc != 0) {
+        if (rc == SRV_POOL_EFULL) {
+            srv_metrics_rejected(s->metrics);
+            srv_reply_problem(rq, 503, "Too busy", "Every worker is busy and the queue is full; "
+                          "try again shortly.");
+            rq->retry_after = 1;
+        } else {
+            srv_reply_problem(rq, 503, "Shutting down", "The service is stopping; try again "
+                          "shortly.");
+            rq->retry_after = 2;
+            rq->close = 1;
+        }
+        srv_http_resume(rq);
+    }
+    return MHD_YES;
+}
+
+static enum MHD_Result on_access(void *cls, struct MHD_Connection *mc, const char *url,
+                                 const char *method, const char *version,
+                                 const char *upload_data, size_t *upload_data_size,
+                                 void **con_cls)
+{
+    srv_server *s = cls;
+    srv_request *rq = *con_cls;
+    if (rq == NULL) {
+        rq = calloc(1, sizeof *rq);
+        if (rq == NULL)
+            return MHD_NO;
+        rq->srv = s;
+        rq->mc = mc;
+        rq->start_us = srv_monotonic_us();
+        snprintf(rq->method, sizeof rq->method, "%s", method);
+        snprintf(rq->path, sizeof rq->path, "%s", url);
+        atomic_fetch_add(&s->inflight, 1);
+        *con_cls = rq;
+        /* A response queued now closes the connection (libmicrohttpd stops reading), which
+         * is right for a body we refuse but wasteful otherwise: without a body, route on the
+         * next call, once the request is complete, and keep the connection alive. */
+        if (!has_body(mc))
+            return MHD_YES;
+        rq->checked = 1;
+        return first_call(s, rq, url, method);
+    }
+    if (rq->responded) {
+        *upload_data_size = 0;   /* an early error went out: discard the rest */
+        return MHD_YES;
+    }
+    if (atomic_load_explicit(&rq->ready, memory_order_acquire))
+        return srv_http_send(rq);
+    if (*upload_data_size > 0) {
+        int rc = append_body(s, rq, upload_data, *upload_data_size);
+        *upload_data_size = 0;
+        return rc == 0 ? MHD_YES : MHD_NO;
+    }
+    if (!rq->checked) {
+        rq->checked = 1;
+        enum MHD_Result ret = first_call(s, rq, url, method);
+        if (ret == MHD_NO || rq->responded)
+            return ret;
+    }
+    return dispatch(s, rq);
+}
+
+static void on_completed(void *cls, struct MHD_Connection *mc, void **con_cls,
+                         enum MHD_RequestTerminationCode toe)
+{
+    srv_server *s = cls;
+    srv_request *rq = *con_cls;
+    if (rq == NULL)
+        return;
+    *con_cls = NULL;
+    double secs = (double)(srv_monotonic_us() - rq->start_us) / 1e6;
+    int status = rq->responded ? rq->status : 0;
+    srv_metrics_request(s->metrics, rq->route, status, secs);
+    srv_log_access(rq->method, rq->path, status, rq->responded ? rq->rlen : 0, secs * 1000.0,
+                   rq->xcache);
+    free(rq->body);
+    srv_reply_drop(rq);
+    free(rq->if_none_match);
+    free(rq);
+    atomic_fetch_sub(&s->inflight, 1);
+}
+
+/* On the listener's thread: libmicrohttpd picks an HTTP thread by socket number, enforces the
+ * connection limits, and closes the socket when it refuses it. */
+static void add_connection(void *user, int fd, const struct sockaddr *addr, socklen_t len)
+{
+    srv_server *s = user;
+    if (MHD_add_connection(s->mhd, fd, addr, len) != MHD_YES)
+        srv_log(SRV_LOG_DEBUG, "connection not taken by libmicrohttpd: %s", strerror(errno));
+}
+
+/* libmicrohttpd's messages: fmt is its own printf format for ap (the attribute tells the
+ * compiler so, which checks the calls it can see and stops warning about the vsnprintf). */
+__attribute__((format(printf, 2, 0)))
+static void mhd_log(void *cls, const char *fmt, va_list ap)
+{
+    char msg[512];
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    size_t n = strlen(msg);
+    while (n > 0 && (msg[n - 1] == '\n' || msg[n - 1] == '\r'))
+        msg[--n] = '\0';
+    srv_log(SRV_LOG_DEBUG, "libmicrohttpd: %s", msg);
+}
+
+void srv_http_resume(srv_request *rq)
+{
+    atomic_store_explicit(&rq->ready, 1, memory_order_release);
+    MHD_resume_connection(rq->mc);   /* rq belongs to the HTTP thread again */
+}
+
+void srv_http_compress(srv_request *rq)
+{
+    if (!rq->gzip_ok || rq->rlen == 0)
+        return;
+    char *gz = NULL;
+    size_t gzlen = 0;
+    if (gzip_bytes(rq->rbody, rq->rlen, &gz, &gzlen) == 0) {
+        srv_reply_set(rq, rq->status, rq->ctype, gz, gzlen);
+        rq->gzipped = 1;
+    }
+}
+
+int srv_http_start(srv_server *s, char *err, size_t errsz)
+{
+    const srv_config *cfg = s->cfg;
+    /* libmicrohttpd listens on nothing: the listener accepts and hands it each connection */
+    unsigned flags = MHD_USE_EPOLL_INTERNAL_THREAD | MHD_ALLOW_SUSPEND_RESUME |
+                     MHD_USE_ERROR_LOG | MHD_USE_NO_LISTEN_SOCKET;
+    s->mhd = MHD_start_daemon(
+        flags, 0, NULL, NULL, on_access, s,
+        MHD_OPTION_THREAD_POOL_SIZE, (unsigned)cfg->http_threads,
+        MHD_OPTION_CONNECTION_TIMEOUT, (unsigned)cfg->conn_timeout_s,
+        MHD_OPTION_CONNECTION_LIMIT, (unsigned)cfg->max_connections,
+        MHD_OPTION_PER_IP_CONNECTION_LIMIT, (unsigned)cfg->max_connections_per_ip,
+        MHD_OPTION_CONNECTION_MEMORY_LIMIT, (size_t)CONN_MEMORY,
+        MHD_OPTION_NOTIFY_COMPLETED, on_completed, s,
+        MHD_OPTION_EXTERNAL_LOGGER, mhd_log, s,
+        MHD_OPTION_END);
+    if (s->mhd == NULL) {
+        snprintf(err, errsz, "cannot start libmicrohttpd's %d HTTP threads", cfg->http_threads);
+        return -ENOMEM;
+    }
+    int rc = srv_listener_start(cfg->bind, cfg->port, add_connection, s, &s->listener, err,
+                                errsz);
+    if (rc != 0)
+        return rc;
+    s->port = srv_listener_port(s->listener);
+    return 0;
+}

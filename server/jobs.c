@@ -1,0 +1,429 @@
+/* Jobs (API.md "Jobs"): a long analysis submitted with POST /v1/jobs is stored as a row
+ * (server/store.h) and run by the job pool, apart from the synchronous analyses; GET reads
+ * its state and result, DELETE cancels it. Rows outlive the process: a start (or the
+ * database's recovery) queues again what was queued or running, and the housekeeper deletes
+ * finished jobs past --job-ttl. */
+#include <errno.h>
+#include <jansson.h>
+#include <stdatomic.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "server/internal.h"
+#include "server/log.h"
+#include "server/util.h"
+
+typedef struct job_task {
+    srv_task task;
+    srv_server *srv;
+    char id[33];
+} job_task;
+
+/* The job as API.md shows it. The stored result / problem are spliced in as they are, so the
+ * numbers keep their exact text. Returns a malloc'd string or NULL. */
+static char *job_json(const srv_job *job, size_t *len)
+{
+    char *out = NULL;
+    size_t n = 0;
+    FILE *f = open_memstream(&out, &n);
+    if (f == NULL)
+        return NULL;
+    char progress[32];
+    double p = job->progress;
+    snprintf(progress, sizeof progress, "%.3f", p < 0 ? 0 : p > 1 ? 1 : p);
+    /* trim trailing zeros: "0.250" -> "0.25", "1.000" -> "1" */
+    size_t pl = strlen(progress);
+    while (pl > 1 && progress[pl - 1] == '0')
+        progress[--pl] = '\0';
+    if (pl > 1 && progress[pl - 1] == '.')
+        progress[--pl] = '\0';
+    fprintf(f, "{\"id\":\"%s\",\"analysis\":\"%s\",\"status\":\"%s\",\"progress\":%s,"
+               "\"created_at\":\"%s\"",
+            job->id, job->analysis, srv_job_status_name(job->status), progress,
+            job->created_at);
+    if (job->started_at[0] != '\0')
+        fprintf(f, ",\"started_at\":\"%s\"", job->started_at);
+    else
+        fputs(",\"started_at\":null", f);
+    if (job->finished_at[0] != '\0')
+        fprintf(f, ",\"finished_at\":\"%s\"", job->finished_at);
+    else
+        fputs(",\"finished_at\":null", f);
+    if (job->status == SRV_JOB_SUCCEEDED && job->result != NULL)
+        fprintf(f, ",\"result\":%s", job->result);
+    if (job->status == SRV_JOB_FAILED && job->problem != NULL)
+        fprintf(f, ",\"error\":%s", job->problem);
+    fputs("}", f);
+    int bad = ferror(f);
+    fclose(f);
+    if (bad) {
+        free(out);
+        return NULL;
+    }
+    *len = n;
+    return out;
+}
+
+/* A problem whose error paths are made relative to the whole job request ("/request" ...). */
+static void prefix_problem_paths(api_reply *r, const char *prefix)
+{
+    json_error_t jerr;
+    json_t *root = json_loadb(r->body, r->len, 0, &jerr);
+    if (root == NULL)
+        return;
+    json_t *errors = json_object_get(root, "errors");
+    size_t i;
+    json_t *item;
+    json_array_foreach(errors, i, item) {
+        const char *path = json_string_value(json_object_get(item, "path"));
+        if (path == NULL)
+            continue;
+        size_t n = strlen(prefix) + strlen(path) + 1;
+        char *np = malloc(n);
+        if (np == NULL)
+            continue;
+        snprintf(np, n, "%s%s", prefix, path);
+        json_object_set_new(item, "path", json_string(np));
+        free(np);
+    }
+    char *text = json_dumps(root, JSON_COMPACT | JSON_PRESERVE_ORDER);
+    json_decref(root);
+    if (text == NULL)
+        return;
+    free(r->body);
+    r->body = text;
+    r->len = strlen(text);
+}
+
+static void run_job(srv_task *task, int worker);
+
+static void drop_job(srv_task *task)
+{
+    free(task);   /* the row stays queued: the next start runs it */
+}
+
+/* Queues a run of a stored job, ignoring the queue bound (the job is already accepted). */
+static int queue_job(srv_server *s, const char *id)
+{
+    job_task *jt = calloc(1, sizeof *jt);
+    if (jt == NULL)
+        return -ENOMEM;
+    jt->task.run = run_job;
+    jt->task.drop = drop_job;
+    jt->srv = s;
+    snprintf(jt->id, sizeof jt->id, "%s", id);
+    int rc = srv_pool_submit(s->job_pool, &jt->task, 1);
+    if (rc != 0)
+        free(jt);
+    return rc;
+}
+
+static void requeue_one(const char *id, void *user)
+{
+    queue_job(user, id);
+}
+
+int srv_jobs_requeue(srv_server *s, srv_store *front, const char *started_before, int *count)
+{
+    *count = 0;
+    return srv_job_requeue(front, started_before, requeue_one, s, count);
+}
+
+/* The job request's shape: NULL when root is {"analysis": <known name>, "request": {...}},
+ * else the message, with the field's path in *path. */
+static const char *job_shape_error(json_t *root, const char **path)
+{
+    const char *analysis = json_string_value(json_object_get(root, "analysis"));
+    json_t *req = json_object_get(root, "request");
+    const char *bad_msg = NULL;
+    const char *key;
+    json_t *val;
+    *path = NULL;
+    json_object_foreach(root, key, val) {
+        if (strcmp(key, "analysis") != 0 && strcmp(key, "request") != 0) {
+            *path = "";
+            bad_msg = "unknown field: a job is {\"analysis\", \"request\"}";
+        }
+    }
+    if (!json_is_object(root)) {
+        *path = "";
+        bad_msg = "a job is an object {\"analysis\", \"request\"}";
+    } else if (analysis == NULL) {
+        *path = "/analysis";
+        bad_msg = "required: the name of an analysis, e.g. \"lsim\"";
+    } else if (!api_analysis_exists(analysis)) {
+        *path = "/analysis";
+        bad_msg = "unknown analysis";
+    } else if (!json_is_object(req)) {
+        *path = "/request";
+        bad_msg = "required: the request object of the analysis";
+    }
+    return bad_msg;
+}
+
+void srv_jobs_submit(srv_task *task, int worker)
+{
+    srv_request *rq = (srv_request *)task;
+    srv_server *s = rq->srv;
+    srv_store *st = NULL;
+    api_call *call = NULL;
+    api_reply r = {0};
+    json_t *root = NULL;
+    char *request_text = NULL;
+
+    json_error_t jerr;
+    /* numbers as the api reads them: an integer past 2^63 is a number like any other */
+    root = json_loadb(rq->body, rq->len, JSON_REJECT_DUPLICATES | JSON_DECODE_INT_AS_REAL,
+                      &jerr);
+    if (root == NULL) {
+        char detail[256];
+        snprintf(detail, sizeof detail, "Malformed JSON at line %d, column %d: %s", jerr.line,
+                 jerr.column, jerr.text);
+        srv_reply_problem(rq, 400, "Malformed JSON", detail);
+        goto done;
+    }
+    const char *bad_path = NULL;
+    const char *bad_msg = job_shape_error(root, &bad_path);
+    if (bad_msg != NULL) {
+        if (api_problem_reply(422, "Invalid job", "The job request is not valid.", bad_path,
+                              bad_msg, &r) == 0)
+            srv_reply_take(rq, &r);
+        else
+            srv_reply_problem(rq, 500, "Out of memory", "Out of memory.");
+        goto done;
+    }
+    const char *analysis = json_string_value(json_object_get(root, "analysis"));
+    request_text = json_dumps(json_object_get(root, "request"), JSON_COMPACT);
+    if (request_text == NULL) {
+        srv_reply_problem(rq, 500, "Out of memory", "Out of memory.");
+        goto done;
+    }
+    if (api_prepare(analysis, request_text, strlen(request_text), &s->limits, &call, &r) != 0) {
+        prefix_problem_paths(&r, "/request");
+        srv_reply_take(rq, &r);
+        goto done;
+    }
+    st = srv_db_slot(s->db, worker);
+    if (st == NULL) {
+        srv_reply_problem(rq, 503, "Database unavailable", "Jobs need the database, which "
+                          "cannot be used now; synchronous analyses still work.");
+        rq->retry_after = 30;
+        goto done;
+    }
+    char id[33], now[32];
+    if (srv_random_hex(16, id) != 0) {
+        srv_reply_problem(rq, 500, "No randomness", "The kernel gave no random bytes for a "
+                          "job id.");
+        goto done;
+    }
+    srv_rfc3339_now(now);
+    if (srv_job_insert(st, id, api_call_analysis(call), api_call_canonical(call), now) != 0) {
+        srv_db_note(s->db, 0, "job insert", srv_store_errmsg(st));
+        srv_reply_problem(rq, 503, "Database unavailable", "The job could not be stored.");
+        rq->retry_after = 30;
+        goto done;
+    }
+    srv_db_note(s->db, 1, NULL, NULL);
+    queue_job(s, id);   /* a failure here (stopping) leaves it queued for the next start */
+    srv_job job = {.status = SRV_JOB_QUEUED, .progress = 0};
+    snprintf(job.id, sizeof job.id, "%s", id);
+    snprintf(job.created_at, sizeof job.created_at, "%s", now);
+    job.analysis = (char *)api_call_analysis(call);
+    size_t len = 0;
+    char *body = job_json(&job, &len);
+    if (body == NULL) {
+        srv_reply_problem(rq, 500, "Out of memory", "Out of memory.");
+        goto done;
+    }
+    srv_reply_set(rq, 202, CT_JSON, body, len);
+    snprintf(rq->location, sizeof rq->location, "/v1/jobs/%s", id);
+done:
+    api_call_free(call);
+    api_reply_free(&r);
+    free(request_text);
+    json_decref(root);
+    srv_http_resume(rq);
+}
+
+/* Marks the job `id` as run by slot (or as run by none, id ""), for DELETE to find. */
+static void set_running(srv_server *s, srv_job_slot *slot, const char *id)
+{
+    pthread_mutex_lock(&s->running_lock);
+    snprintf(slot->id, sizeof slot->id, "%s", id);
+    atomic_store(&slot->cancel, 0);
+    pthread_mutex_unlock(&s->running_lock);
+}
+
+static void run_job(srv_task *task, int worker)
+{
+    job_task *jt = (job_task *)task;
+    srv_server *s = jt->srv;
+    srv_job_slot *slot = &s->job_slots[worker];
+    srv_store *st = srv_db_slot(s->db, s->nworkers + worker);
+    srv_job job = {0};
+    api_call *call = NULL;
+    api_reply r = {0};
+    srv_body *cached = NULL;
+    char now[32];
+
+    if (st == NULL || atomic_load(&s->hard_stop))
+        goto free_task;   /* the row stays queued: the next start (or recovery) runs it */
+    int claimed = srv_job_start(st, jt->id, srv_rfc3339_now(now));
+    if (claimed < 0)
+        srv_db_note(s->db, 0, "job start", srv_store_errmsg(st));
+    if (claimed != 1)
+        goto free_task;
+    if (srv_job_get(st, jt->id, &job) != 1)
+        goto free_task;
+    set_running(s, slot, jt->id);
+
+    srv_run_ctl c = {.srv = s,
+                     .deadline_us = srv_monotonic_us() + (int64_t)s->cfg->job_timeout_s * 1000000,
+                     .slot = slot, .store = st, .job_id = jt->id,
+                     .last_write_us = srv_monotonic_us()};
+    core_ctl ctl = {.poll = srv_run_poll, .user = &c};
+    srv_job_status status = SRV_JOB_FAILED;
+    const char *result = NULL, *problem = NULL;
+    char key[65] = "", ctype[64];
+    if (api_prepare(job.analysis, job.request, strlen(job.request), &s->limits, &call, &r) != 0) {
+        problem = r.body;
+        goto finish;
+    }
+    int keyed = api_call_key(call, API_FORMAT_JSON, key) == 0;
+    if (keyed && srv_cache_lookup(s->cache, st, key, NULL, &cached, ctype, sizeof ctype,
+                                  NULL) == 1) {
+        status = SRV_JOB_SUCCEEDED;
+        result = cached->bytes;
+        goto finish;
+    }
+    api_run(call, API_FORMAT_JSON, &ctl, &r);
+    if (c.stopped)
+        goto unregister;   /* left running: the next start queues it again */
+    if (c.cancelled)
+        goto unregister;   /* DELETE already wrote the row */
+    if (c.timed_out) {
+        api_reply_free(&r);
+        char detail[160];
+        snprintf(detail, sizeof detail, "The job ran longer than the job timeout (%d s).",
+                 s->cfg->job_timeout_s);
+        api_problem_reply(504, "Job timed out", detail, NULL, NULL, &r);
+        problem = r.body;
+        goto finish;
+    }
+    if (r.status == 200) {
+        status = SRV_JOB_SUCCEEDED;
+        result = r.body;
+        if (keyed)
+            srv_cache_store(s->cache, st, key, r.content_type, r.body, r.len);
+    } else {
+        problem = r.body;
+    }
+finish:
+    if (srv_job_finish(st, jt->id, status, result, problem, srv_rfc3339_now(now)) < 0)
+        srv_db_note(s->db, 0, "job finish", srv_store_errmsg(st));
+    else
+        srv_db_note(s->db, 1, NULL, NULL);
+unregister:
+    set_running(s, slot, "");
+    srv_body_release(cached);
+    api_call_free(call);
+    api_reply_free(&r);
+    srv_job_clear(&job);
+free_task:
+    free(jt);
+}
+
+int srv_jobs_valid_id(const char *id)
+{
+    size_t n = strlen(id);
+    if (n != 32)
+        return 0;
+    for (size_t i = 0; i < n; i++)
+        if (!((id[i] >= '0' && id[i] <= '9') || (id[i] >= 'a' && id[i] <= 'f')))
+            return 0;
+    return 1;
+}
+
+/* 1 if the finished job is past --job-ttl. */
+static int job_expired(const srv_server *s, const srv_job *job)
+{
+    if (job->finished_at[0] == '\0')
+        return 0;
+    char cutoff[32];
+    srv_rfc3339(srv_realtime_us() - (int64_t)s->cfg->job_ttl_s * 1000000, cutoff);
+    return strcmp(job->finished_at, cutoff) < 0;
+}
+
+/* Asks the job worker running `id`, if any, to stop. */
+static void cancel_running(srv_server *s, const char *id)
+{
+    pthread_mutex_lock(&s->running_lock);
+    for (int i = 0; i < s->njob_workers; i++)
+        if (strcmp(s->job_slots[i].id, id) == 0)
+            atomic_store(&s->job_slots[i].cancel, 1);
+    pthread_mutex_unlock(&s->running_lock);
+}
+
+enum MHD_Result srv_jobs_handle(srv_request *rq, const char *id, int is_delete)
+{
+    srv_server *s = rq->srv;
+    srv_job job;
+    char now[32];
+    int rc = 1;
+    srv_job_status was = SRV_JOB_QUEUED;
+    srv_store *front = srv_db_front_acquire(s->db);
+    if (front == NULL) {
+        srv_db_front_release(s->db);
+        rq->retry_after = 30;
+        return srv_http_problem(rq, 503, "Database unavailable",
+                                "Jobs need the database, which cannot be used now.");
+    }
+    if (is_delete) {
+        rc = srv_job_cancel(front, id, srv_rfc3339_now(now), &was);
+        if (rc == 1 && was == SRV_JOB_RUNNING)
+            cancel_running(s, id);
+    }
+    int got = rc >= 0 ? srv_job_get(front, id, &job) : rc;
+    if (got < 0 && got != -ENOENT)
+        srv_db_note(s->db, 0, "job read", srv_store_errmsg(front));
+    srv_db_front_release(s->db);
+
+    if (got == -ENOENT || got == 0)
+        return srv_http_problem(rq, 404, "No such job", "There is no job with this id (it "
+                                "may have expired).");
+    if (got < 0)
+        return srv_http_problem(rq, 503, "Database unavailable", "The job could not be read.");
+    if (job_expired(s, &job)) {
+        srv_job_clear(&job);
+        return srv_http_problem(rq, 404, "No such job", "There is no job with this id (it "
+                                "may have expired).");
+    }
+    if (is_delete && rc == 0) {
+        char detail[128];
+        snprintf(detail, sizeof detail, "The job already finished (%s); nothing to cancel.",
+                 srv_job_status_name(job.status));
+        srv_job_clear(&job);
+        return srv_http_problem(rq, 409, "Job already finished", detail);
+    }
+    size_t len = 0;
+    char *body = job_json(&job, &len);
+    srv_job_clear(&job);
+    if (body == NULL)
+        return srv_http_problem(rq, 500, "Out of memory", "Out of memory.");
+    srv_reply_set(rq, 200, CT_JSON, body, len);
+    return srv_http_send(rq);
+}
+
+void srv_jobs_expire(srv_server *s)
+{
+    char cutoff[32];
+    srv_rfc3339(srv_realtime_us() - (int64_t)s->cfg->job_ttl_s * 1000000, cutoff);
+    int removed = 0;
+    srv_store *front = srv_db_front_acquire(s->db);
+    if (front != NULL && srv_job_expire(front, cutoff, &removed) != 0)
+        srv_db_note(s->db, 0, "job expiry", srv_store_errmsg(front));
+    srv_db_front_release(s->db);
+    if (removed > 0)
+        srv_log(SRV_LOG_DEBUG, "expired %d finished jobs", removed);
+}
