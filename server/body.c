@@ -1,3 +1,5 @@
+/* The reference-counted reply bodies shared by the memory tier, the replies and the cache
+ * writer, and the per-worker homes they return to (server/body.h). */
 #include "server/body.h"
 
 #include <assert.h>

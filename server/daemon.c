@@ -1,3 +1,4 @@
+/* The ltid program's life: flags and environment, signals, start, wait, graceful stop. */
 #include "server/daemon.h"
 
 #include <pthread.h>

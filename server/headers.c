@@ -1,3 +1,5 @@
+/* Reading HTTP request headers: Accept, Accept-Encoding, Cache-Control, If-None-Match,
+ * Content-Type and comma-separated lists (server/headers.h). */
 #include "server/headers.h"
 
 #include <stdlib.h>

@@ -215,7 +215,7 @@ static srv_route route_of(const char *url, const char **allow, const char **anal
         return SRV_ROUTE_JOB;
     }
     const char *const *names = api_analysis_names();
-    for (int i = 0; names[i] != NULL && i < 16; i++) {
+    for (int i = 0; names[i] != NULL && i < SRV_MAX_ANALYSES; i++) {
         if (strcmp(rest, names[i]) == 0) {
             *allow = "POST";
             *analysis = names[i];

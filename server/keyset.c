@@ -1,3 +1,5 @@
+/* The in-memory set of the cache keys held in SQLite (server/keyset.h): an open-addressing
+ * table of key fingerprints. */
 #include "server/keyset.h"
 
 #include <assert.h>

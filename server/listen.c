@@ -1,3 +1,5 @@
+/* The listening socket and the accepting thread that hands connections to libmicrohttpd
+ * (server/listen.h). */
 #include "server/listen.h"
 
 #include <arpa/inet.h>

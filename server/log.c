@@ -1,3 +1,4 @@
+/* ltid's log: one JSON object per line on stderr, with a level filter (server/log.h). */
 #include "server/log.h"
 
 #include <stdarg.h>

@@ -1,3 +1,4 @@
+/* The sharded in-memory LRU cache of response bodies (server/memcache.h). */
 #include "server/memcache.h"
 
 #include <assert.h>

@@ -1,3 +1,4 @@
+/* ltid's counters and histograms and their Prometheus text (server/metrics.h). */
 #include "server/metrics.h"
 
 #include <assert.h>

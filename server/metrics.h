@@ -6,11 +6,16 @@
 #include <stdint.h>
 #include <stdio.h>
 
+/* At most this many analyses get a route (and a label) each: api's table must not hold more
+ * (srv_server_start refuses to start if it does, rather than leave one unreachable). */
+#define SRV_MAX_ANALYSES 48
+
 /* The route labels: fixed so that a scan of random paths cannot grow the label set. */
 typedef enum srv_route {
     SRV_ROUTE_INDEX, SRV_ROUTE_HEALTHZ, SRV_ROUTE_READYZ, SRV_ROUTE_METRICS, SRV_ROUTE_OPENAPI,
     SRV_ROUTE_ANALYSIS,   /* the analyses follow, one label each, in api_analysis_names order */
-    SRV_ROUTE_JOBS = SRV_ROUTE_ANALYSIS + 16, SRV_ROUTE_JOB, SRV_ROUTE_OTHER, SRV_ROUTE_COUNT
+    SRV_ROUTE_JOBS = SRV_ROUTE_ANALYSIS + SRV_MAX_ANALYSES, SRV_ROUTE_JOB, SRV_ROUTE_OTHER,
+    SRV_ROUTE_COUNT
 } srv_route;
 
 typedef enum srv_cache_event {

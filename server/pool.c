@@ -1,3 +1,4 @@
+/* The worker pool: one mutex, one condition variable, an intrusive FIFO (server/pool.h). */
 #include "server/pool.h"
 
 #include <assert.h>

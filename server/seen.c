@@ -1,3 +1,4 @@
+/* The forgetful table of recently dropped cache keys (server/seen.h). */
 #include "server/seen.h"
 
 #include <assert.h>

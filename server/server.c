@@ -113,6 +113,15 @@ int srv_server_start(const srv_config *cfg, srv_server **out, char *err, size_t 
     pthread_mutex_init(&s->hk_lock, NULL);
     pthread_cond_init(&s->hk_cond, NULL);
     s->stopped = 1;   /* until everything runs, free only frees */
+    int nanalyses = 0;
+    while (api_analysis_names()[nanalyses] != NULL)
+        nanalyses++;
+    if (nanalyses > SRV_MAX_ANALYSES) {
+        snprintf(err, errsz, "api has %d analyses, more than the %d routes the server has "
+                 "(raise SRV_MAX_ANALYSES in server/metrics.h)", nanalyses, SRV_MAX_ANALYSES);
+        rc = -EINVAL;
+        goto fail;
+    }
 
     s->metrics = srv_metrics_new(api_analysis_names());
     s->workers = calloc((size_t)s->nworkers, sizeof *s->workers);

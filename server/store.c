@@ -1,3 +1,5 @@
+/* ltid's SQLite store: migrations, the cache table with its LRU eviction, the job rows
+ * (server/store.h). Every statement is prepared once per connection. */
 #include "server/store.h"
 
 #include <assert.h>

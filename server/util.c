@@ -1,3 +1,5 @@
+/* Small helpers of the server: clocks, timestamps, random ids, constant-time compare
+ * (server/util.h). */
 #include "server/util.h"
 
 #include <assert.h>
