@@ -1,6 +1,7 @@
 /* The analysis table, api_prepare (bytes -> validated call, canonical text, key) and
  * api_run (call -> reply). */
 #include <math.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -41,11 +42,22 @@ static const api_analysis table[] = {
     {NULL, NULL, NULL, 0, NULL, NULL},
 };
 
-static const char *const names[] = {"bode", "step", "impulse", "lsim", "psd", "info", "noise",
-                                    "turbulence", "compare", "batch", NULL};
+/* The names of the table's analyses, in its order: made from the table once, so that an
+ * analysis is added by its row alone. */
+#define NANALYSES (sizeof table / sizeof table[0] - 1)
+static const char *names[NANALYSES + 1];
+static pthread_once_t names_once = PTHREAD_ONCE_INIT;
+
+static void fill_names(void)
+{
+    for (size_t i = 0; i < NANALYSES; i++)
+        names[i] = table[i].name;
+    names[NANALYSES] = NULL;
+}
 
 const char *const *api_analysis_names(void)
 {
+    pthread_once(&names_once, fill_names);
     return names;
 }
 

@@ -50,8 +50,9 @@ void api_reply_free(api_reply *reply);
 int api_problem_reply(int status, const char *title, const char *detail, const char *path,
                       const char *message, api_reply *reply);
 
-/* The analyses of API.md: "bode", "step", "impulse", "lsim", "psd", "info", "noise",
- * "turbulence", "compare", "batch". NULL-terminated static list. */
+/* The names of the analyses in api's table (api/api.c), in its order: "bode", "step",
+ * "impulse", "lsim", "psd", "info", "noise", "turbulence", "compare", "batch". A
+ * NULL-terminated static list; thread-safe, never fails. */
 const char *const *api_analysis_names(void);
 /* 1 if name is one of them, else 0. */
 int api_analysis_exists(const char *name);
