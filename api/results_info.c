@@ -8,6 +8,7 @@
 #include "api/internal.h"
 #include "core/measures.h"
 #include "core/model.h"
+#include "core/zeros.h"
 
 #define LABEL_MAX 200
 

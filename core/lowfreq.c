@@ -1,4 +1,4 @@
-/* Structure of a channel at s = 0 and at infinity (see lowfreq.h). */
+/* Structure of a channel at s = 0, from its poles and zeros (see lowfreq.h). */
 #include "core/lowfreq.h"
 
 #include <complex.h>
@@ -6,71 +6,8 @@
 #include <lapacke.h>
 #include <math.h>
 #include <stdlib.h>
-#include <string.h>
 
-#include "core/measures.h"
-
-static double norm1(const double *a, int rows, int cols)
-{
-    double best = 0.0;
-    for (int j = 0; j < cols; j++) {
-        double s = 0.0;
-        for (int i = 0; i < rows; i++)
-            s += fabs(a[(size_t)i * cols + j]);
-        if (s > best)
-            best = s;
-    }
-    return best;
-}
-
-int core_lowfreq_reldeg(const core_ss *sys, int out_i, int in_j, int *reldeg, double *lead)
-{
-    int n = sys->n, m = sys->m;
-    double d = sys->D[(size_t)out_i * m + in_j];
-    *reldeg = -1;
-    *lead = 0.0;
-    if (d != 0.0) {
-        *reldeg = 0;
-        *lead = d;
-        return CORE_OK;
-    }
-    if (n == 0)
-        return CORE_OK;
-    double *v = malloc(2 * (size_t)n * sizeof *v); /* A^(r-1) b, then room for the next */
-    if (v == NULL)
-        return CORE_ENOMEM;
-    double *t = v + n;
-    const double *c = sys->C + (size_t)out_i * n;
-    double cn = 0.0, vn = 0.0;
-    for (int k = 0; k < n; k++) {
-        v[k] = sys->B[(size_t)k * m + in_j];
-        cn += fabs(c[k]);
-        vn += fabs(v[k]);
-    }
-    double an = norm1(sys->A, n, n);
-    /* |h_r| is bounded by |c| |A|^(r-1) |b|; rounding leaves about n eps of that bound. */
-    double bound = cn * vn;
-    for (int r = 1; r <= n; r++) {
-        double h = 0.0;
-        for (int k = 0; k < n; k++)
-            h += c[k] * v[k];
-        if (fabs(h) > 1e3 * (n + 1) * DBL_EPSILON * bound && bound > 0.0) {
-            *reldeg = r;
-            *lead = h;
-            break;
-        }
-        for (int i = 0; i < n; i++) {
-            double s = 0.0;
-            for (int k = 0; k < n; k++)
-                s += sys->A[(size_t)i * n + k] * v[k];
-            t[i] = s;
-        }
-        memcpy(v, t, (size_t)n * sizeof *v);
-        bound *= an;
-    }
-    free(v);
-    return CORE_OK;
-}
+#include "core/zeros.h"
 
 /* 1-norm of A after LAPACK's balancing: the scale of the eigenvalue errors of dgeev/dggev,
  * which balance too. 0 for n == 0 or on failure to allocate (then only exact zeros count). */
@@ -213,7 +150,7 @@ static int channel_shape_at(const core_ss *sys, int out_i, int in_j, double w_re
     shape->turn_deg = 0.0;
     int r = 0;
     double lead = 0.0;
-    int err = core_lowfreq_reldeg(sys, out_i, in_j, &r, &lead);
+    int err = core_zeros_reldeg(sys, out_i, in_j, &r, &lead);
     if (err != CORE_OK || r < 0)
         return err;
     shape->log_abs = log(fabs(lead));

@@ -1,6 +1,7 @@
 /* Internal helpers shared by freqresp.c and measures.c: the structure of a channel at s = 0
- * and s = infinity, from its poles, transmission zeros and Markov parameters. Not part of the
- * service's contract. */
+ * (its low-frequency asymptote and the phase branch that follows from it) and the extent of
+ * the poles and zeros, from the poles, the transmission zeros and the leading Markov
+ * parameter (core/zeros.h). Not part of the service's contract. */
 #ifndef LTI_CORE_LOWFREQ_H
 #define LTI_CORE_LOWFREQ_H
 
@@ -8,12 +9,6 @@
 
 #include "core/core.h"
 #include "core/model.h"
-
-/* Relative degree of channel (out_i, in_j): the smallest r >= 0 with a nonzero Markov
- * parameter h_r (h_0 = d, h_r = c A^(r-1) b), stored in *reldeg, and h_r in *lead (the
- * leading coefficient of the numerator over the monic det(sI - A)). *reldeg = -1 and
- * *lead = 0 when the channel is identically zero. CORE_OK or CORE_ENOMEM. */
-int core_lowfreq_reldeg(const core_ss *sys, int out_i, int in_j, int *reldeg, double *lead);
 
 /* Low-frequency asymptote H(s) ~ K s^order of channel (out_i, in_j): order = (zeros at 0) -
  * (poles at 0) (a cluster of k roots within about eps^(1/k) of 0, relative to the balanced

@@ -1,5 +1,5 @@
-/* Scalar measures of models: damp, dcgain, transmission zeros, bandwidth, margins, stability.
- * (core_stepinfo_compute lives in stepinfo.c.) */
+/* Scalar measures of models: damp, dcgain, bandwidth, margins, stability.
+ * (core_stepinfo_compute lives in stepinfo.c, core_zeros in zeros.c.) */
 #include "core/measures.h"
 
 #include <assert.h>
@@ -120,92 +120,6 @@ free_work:
     free(lu);
     free(x);
     free(piv);
-    return err;
-}
-
-/* Orders candidate zeros by modulus, infinite ones (beta == 0) last. */
-typedef struct zero_candidate {
-    double complex z;
-    double modulus;
-} zero_candidate;
-
-static int compare_candidate(const void *pa, const void *pb)
-{
-    const zero_candidate *a = pa, *b = pb;
-    if (a->modulus != b->modulus)
-        return a->modulus < b->modulus ? -1 : 1;
-    double ia = cimag(a->z), ib = cimag(b->z);
-    return (ia > ib) - (ia < ib);
-}
-
-int core_zeros(const core_ss *sys, int out_i, int in_j, double complex *zeros, int *nz)
-{
-    if (sys == NULL || nz == NULL || out_i < 0 || out_i >= sys->p || in_j < 0
-        || in_j >= sys->m)
-        return CORE_EINVAL;
-    *nz = 0;
-    int n = sys->n, m = sys->m;
-    if (n == 0)
-        return CORE_OK;
-    /* The numerator of the channel over det(sI - A) has degree n - r (r the relative degree):
-     * exactly that many generalized eigenvalues of the pencil are finite. The others belong to
-     * the infinite eigenvalue, which dggev resolves only to about eps^(1/r), so a threshold on
-     * beta alone is unreliable: keep the n - r of smallest modulus instead. */
-    int r = 0;
-    double lead = 0.0;
-    int err = core_lowfreq_reldeg(sys, out_i, in_j, &r, &lead);
-    if (err != CORE_OK || r < 0)
-        return err;
-    int nf = n - r;
-    if (nf <= 0)
-        return CORE_OK;
-    int N = n + 1;
-    size_t NN = (size_t)N * (size_t)N;
-    double *a = calloc(NN, sizeof *a);
-    double *b = calloc(NN, sizeof *b);
-    double *ar = malloc((size_t)N * sizeof *ar);
-    double *ai = malloc((size_t)N * sizeof *ai);
-    double *be = malloc((size_t)N * sizeof *be);
-    zero_candidate *cand = malloc((size_t)N * sizeof *cand);
-    err = CORE_ENOMEM;
-    if (a == NULL || b == NULL || ar == NULL || ai == NULL || be == NULL || cand == NULL)
-        goto free_work;
-    /* Column-major pencil [[A, b], [c, d]] - s [[I, 0], [0, 0]]. */
-    for (int i = 0; i < n; i++) {
-        for (int j = 0; j < n; j++)
-            a[(size_t)j * N + i] = sys->A[(size_t)i * n + j];
-        a[(size_t)n * N + i] = sys->B[(size_t)i * m + in_j];
-        a[(size_t)i * N + n] = sys->C[(size_t)out_i * n + i];
-        b[(size_t)i * N + i] = 1.0;
-    }
-    a[(size_t)n * N + n] = sys->D[(size_t)out_i * m + in_j];
-    err = CORE_ENUMERIC;
-    if (LAPACKE_dggev(LAPACK_COL_MAJOR, 'N', 'N', N, a, N, b, N, ar, ai, be, NULL, 1, NULL, 1)
-        != 0)
-        goto free_work;
-    for (int k = 0; k < N; k++) {
-        if (be[k] != 0.0) {
-            cand[k].z = CMPLX(ar[k] / be[k], ai[k] / be[k]);
-            cand[k].modulus = cabs(cand[k].z);
-        } else {
-            cand[k].z = CMPLX(INFINITY, 0.0);
-            cand[k].modulus = INFINITY;
-        }
-    }
-    qsort(cand, (size_t)N, sizeof *cand, compare_candidate);
-    int count = 0;
-    for (int k = 0; k < nf; k++)
-        if (isfinite(cand[k].modulus))
-            zeros[count++] = cand[k].z;
-    *nz = count;
-    err = CORE_OK;
-free_work:
-    free(a);
-    free(b);
-    free(ar);
-    free(ai);
-    free(be);
-    free(cand);
     return err;
 }
 

@@ -1,5 +1,6 @@
 /* Scalar measures of models and responses: stepinfo, damp, dcgain, bandwidth, margins,
- * transmission zeros, stability. Definitions follow MATLAB's documented ones (DOMAIN.md). */
+ * stability. Definitions follow MATLAB's documented ones (DOMAIN.md). Transmission zeros are
+ * in core/zeros.h. */
 #ifndef LTI_CORE_MEASURES_H
 #define LTI_CORE_MEASURES_H
 
@@ -42,11 +43,6 @@ int core_damp(const core_ss *sys, core_damp_entry *out);
 /* DC gain G(0) = D - C A^-1 B (p*m row-major). Channels with a pole at s = 0 get INFINITY
  * (with the sign of the low-frequency asymptote) and the function still returns CORE_OK. */
 int core_dcgain(const core_ss *sys, double *G);
-
-/* Transmission zeros of channel (out_i, in_j): the finite generalized eigenvalues of the
- * pencil [[A, b], [c, d]] - s [[I, 0], [0, 0]] (LAPACK dggev). *nz receives the count; zeros
- * has room for n entries (caller owns). */
-int core_zeros(const core_ss *sys, int out_i, int in_j, double complex *zeros, int *nz);
 
 /* -3 dB bandwidth of channel (out_i, in_j): the first frequency where |H| falls 3 dB below
  * |H(0)|, bracketed on a grid and refined to full precision. INFINITY when it never does;

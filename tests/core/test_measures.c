@@ -1,4 +1,4 @@
-/* Tests of core/measures.c (damp, dcgain, zeros, bandwidth, margins, is_stable) against
+/* Tests of core/measures.c (damp, dcgain, bandwidth, margins, is_stable) against
  * closed forms, MATLAB's published examples and the numbers of DOMAIN.md. */
 #include <check.h>
 #include <complex.h>
@@ -167,87 +167,6 @@ START_TEST(test_dcgain_exact_zero)
     ck_assert_int_eq(core_dcgain(&sys, G), CORE_OK);
     ck_assert_double_eq_tol(G[0], 1.0 / u0, 1e-15);
     ck_assert(G[1] == 0.0);
-    core_ss_free(&sys);
-}
-END_TEST
-
-static int compare_re(const void *pa, const void *pb)
-{
-    double a = creal(*(const double complex *)pa), b = creal(*(const double complex *)pb);
-    return (a > b) - (a < b);
-}
-
-/* Expected (roots of the numerators): (s^2+5s+6)/(s+1)^3 -> -3, -2; 1/(s+1)^3 -> none
- * (relative degree 3, where dggev's infinite eigenvalues are least accurate);
- * (s-1)/(s^2+2s+2) -> +1; (s^2+1)/(s^2+s+1) -> +-j; 5 (s+0.5)/(s+1)^4 -> -0.5. */
-START_TEST(test_zeros_siso)
-{
-    double complex z[8];
-    int nz = -1;
-    core_ss sys;
-    TF(&sys, P(1.0, 5.0, 6.0), P(1.0, 3.0, 3.0, 1.0));
-    ck_assert_int_eq(core_zeros(&sys, 0, 0, z, &nz), CORE_OK);
-    ck_assert_int_eq(nz, 2);
-    qsort(z, 2, sizeof z[0], compare_re);
-    ck_assert(cabs(z[0] + 3.0) < 1e-10 && cabs(z[1] + 2.0) < 1e-10);
-    core_ss_free(&sys);
-
-    TF(&sys, P(1.0), P(1.0, 3.0, 3.0, 1.0));
-    ck_assert_int_eq(core_zeros(&sys, 0, 0, z, &nz), CORE_OK);
-    ck_assert_int_eq(nz, 0);
-    core_ss_free(&sys);
-
-    TF(&sys, P(1.0, -1.0), P(1.0, 2.0, 2.0));
-    ck_assert_int_eq(core_zeros(&sys, 0, 0, z, &nz), CORE_OK);
-    ck_assert_int_eq(nz, 1);
-    ck_assert(cabs(z[0] - 1.0) < 1e-12);
-    core_ss_free(&sys);
-
-    TF(&sys, P(1.0, 0.0, 1.0), P(1.0, 1.0, 1.0));
-    ck_assert_int_eq(core_zeros(&sys, 0, 0, z, &nz), CORE_OK);
-    ck_assert_int_eq(nz, 2);
-    ck_assert(fabs(creal(z[0])) < 1e-12 && fabs(fabs(cimag(z[0])) - 1.0) < 1e-12);
-    ck_assert(cabs(z[1] - conj(z[0])) < 1e-12);
-    core_ss_free(&sys);
-
-    TF(&sys, P(5.0, 2.5), P(1.0, 4.0, 6.0, 4.0, 1.0));
-    ck_assert_int_eq(core_zeros(&sys, 0, 0, z, &nz), CORE_OK);
-    ck_assert_int_eq(nz, 1);
-    ck_assert(cabs(z[0] + 0.5) < 1e-9);
-    core_ss_free(&sys);
-}
-END_TEST
-
-/* Expected: A = diag(-1, -2, -3, -4), input 0 drives states 0 and 1, output 0 sums all four:
- * the channel is 1/(s+1) + 1/(s+2) = (2s+3)/((s+1)(s+2)), and the uncontrollable modes -3, -4
- * are input-decoupling zeros of the pencil: zeros {-4, -3, -1.5}. Channel (1, 1) (input 1
- * drives state 3, output 1 reads state 3, d = 1) is 1 + 1/(s+4) = (s+5)/(s+4) with the three
- * other modes decoupled: zeros {-5, -3, -2, -1}. */
-START_TEST(test_zeros_mimo_nonminimal)
-{
-    core_ss sys;
-    ck_assert_int_eq(core_ss_init(&sys, 4, 2, 2), CORE_OK);
-    for (int k = 0; k < 4; k++) {
-        sys.A[k * 4 + k] = -(k + 1.0);
-        sys.C[k] = 1.0;
-    }
-    sys.B[0 * 2 + 0] = 1.0;
-    sys.B[1 * 2 + 0] = 1.0;
-    sys.B[3 * 2 + 1] = 1.0;
-    sys.C[4 + 3] = 1.0;
-    sys.D[3] = 1.0;
-    double complex z[4];
-    int nz = 0;
-    ck_assert_int_eq(core_zeros(&sys, 0, 0, z, &nz), CORE_OK);
-    ck_assert_int_eq(nz, 3);
-    qsort(z, 3, sizeof z[0], compare_re);
-    ck_assert(cabs(z[0] + 4.0) < 1e-10 && cabs(z[1] + 3.0) < 1e-10 && cabs(z[2] + 1.5) < 1e-10);
-    ck_assert_int_eq(core_zeros(&sys, 1, 1, z, &nz), CORE_OK);
-    ck_assert_int_eq(nz, 4);
-    qsort(z, 4, sizeof z[0], compare_re);
-    for (int k = 0; k < 4; k++)
-        ck_assert_msg(cabs(z[k] - (k == 0 ? -5.0 : k - 4.0)) < 1e-10, "zero %d: %g%+gi", k,
-                      creal(z[k]), cimag(z[k]));
     core_ss_free(&sys);
 }
 END_TEST
@@ -432,8 +351,6 @@ static Suite *measures_suite(void)
     tcase_add_test(tc, test_dcgain_siso);
     tcase_add_test(tc, test_dcgain_mimo_and_hidden_integrator);
     tcase_add_test(tc, test_dcgain_exact_zero);
-    tcase_add_test(tc, test_zeros_siso);
-    tcase_add_test(tc, test_zeros_mimo_nonminimal);
     tcase_add_test(tc, test_bandwidth_published);
     tcase_add_test(tc, test_bandwidth_edge_cases);
     tcase_add_test(tc, test_margins_third_order);
