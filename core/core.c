@@ -1,3 +1,5 @@
+/* The out-of-line part of core.h: the descriptions of the error codes and the process-wide
+ * set-up of the numerical libraries. */
 #include "core/core.h"
 
 #include <cblas.h>

@@ -17,8 +17,9 @@ typedef struct core_short_period {
     double M_delta_e;   /* 1/s^2 */
 } core_short_period;
 
-/* States alpha, q; inputs w_g, q_g, delta_e; outputs alpha, q (C = I, D = 0).
- * CORE_EINVAL for u0 <= 0 or non-finite derivatives. */
+/* States alpha, q; inputs w_g, q_g, delta_e; outputs alpha, q (C = I, D = 0), named, into
+ * *out (overwritten; freed with core_ss_free; zeroed on error). CORE_EINVAL for u0 <= 0 or
+ * non-finite derivatives, CORE_ENOMEM. */
 int core_short_period_ss(const core_short_period *sp, core_ss *out);
 
 typedef enum core_turb_model { CORE_TURB_DRYDEN = 0, CORE_TURB_VON_KARMAN } core_turb_model;
@@ -54,9 +55,10 @@ int core_turbulence_scales(core_turb_model model, core_turb_spec spec,
                            core_turb_severity severity, double W20_kt, double *sigma,
                            double *L);
 
-/* The shaping filter as a transfer function, driven by white noise of one-sided level 1, so
- * that |H(jw)|^2 is the temporal PSD. CORE_EINVAL for V <= 0, sigma < 0, L <= 0, or b <= 0
- * where the component needs it. */
+/* The shaping filter as a transfer function into *out (overwritten; freed with core_tf_free;
+ * zeroed on error), driven by white noise of one-sided level 1, so that |H(jw)|^2 is the
+ * temporal PSD. CORE_EINVAL for V <= 0, sigma < 0, L <= 0, or b <= 0 where the component
+ * needs it; CORE_ENOMEM. */
 int core_turbulence_tf(const core_turbulence *t, core_tf *out);
 
 /* The exact (irrational for von Karman) temporal PSD of the component at w rad/s,

@@ -15,8 +15,10 @@
 typedef struct core_freqresp_plan core_freqresp_plan;
 
 /* Prepares the Hessenberg form of sys. *out is freed with core_freqresp_plan_free.
- * Errors: CORE_ENOMEM, CORE_ENUMERIC. The plan does not reference sys afterwards. */
+ * Errors: CORE_EINVAL (sys NULL, m or p < 1), CORE_ENOMEM, CORE_ENUMERIC. The plan does not
+ * reference sys afterwards. */
 int core_freqresp_plan_new(const core_ss *sys, core_freqresp_plan **out);
+/* Frees a plan of core_freqresp_plan_new and everything it holds. NULL does nothing. */
 void core_freqresp_plan_free(core_freqresp_plan *plan);
 
 /* H(s) at one complex point s for every channel: H[i * m + j] (caller owns p*m entries).
@@ -26,7 +28,9 @@ void core_freqresp_plan_free(core_freqresp_plan *plan);
 int core_freqresp_eval(core_freqresp_plan *plan, double complex s, double complex *H);
 
 /* H(jw_k) for k < nw, channel-major: H[(i*m + j) * nw + k] (caller owns p*m*nw entries).
- * *nonfinite (may be NULL) receives how many frequencies hit a pole. Polls ctl. */
+ * *nonfinite (may be NULL) receives how many frequencies hit a pole (their entries as in
+ * core_freqresp_eval; still CORE_OK). Polls ctl. Errors: CORE_EINVAL (NULL arguments), those
+ * of core_freqresp_plan_new, CORE_ECANCELED (H then partly written). */
 int core_freqresp(const core_ss *sys, const double *w, size_t nw, double complex *H,
                   size_t *nonfinite, const core_ctl *ctl);
 
@@ -34,17 +38,21 @@ int core_freqresp(const core_ss *sys, const double *w, size_t nw, double complex
  * magnitude |H|, magnitude_db 20 log10|H| and phase in degrees, unwrapped along w (w must be
  * increasing) and placed on the branch implied by the low-frequency asymptote K s^k of each
  * channel (k*90 degrees, plus 180 for K < 0: 1/s^3 starts at -270). Any of the output arrays
- * may be NULL. Non-finite points get NAN/INFINITY and do not disturb unwrapping after them. */
+ * may be NULL; the others have p*m*nw entries (caller owns). Non-finite points get
+ * NAN/INFINITY and do not disturb unwrapping after them. CORE_EINVAL when w is not strictly
+ * increasing; the errors of core_lowfreq_phase_at (CORE_ENOMEM, CORE_ENUMERIC). */
 int core_bode(const core_ss *sys, const double *w, size_t nw, const double complex *H,
               double *mag, double *mag_db, double *phase_deg);
 
 /* Automatic frequency range: from a decade below the smallest to a decade above the largest
  * nonzero pole/zero magnitude (over all channels); [0.1, 10] when there are none.
- * Writes log10 bounds to *lo_exp and *hi_exp. */
+ * Writes log10 bounds to *lo_exp and *hi_exp. CORE_EINVAL (NULL arguments), or the errors of
+ * core_lowfreq_extent (CORE_ENOMEM, CORE_ENUMERIC). */
 int core_freq_range_auto(const core_ss *sys, double *lo_exp, double *hi_exp);
 
-/* Fills w[0..n-1] with n points from 10^lo_exp to 10^hi_exp, log-spaced (n >= 2; n == 1 gives
- * the start). linear != 0 spaces start..stop linearly instead, start and stop given directly. */
+/* Fills w[0..n-1] (caller owns) with n points from 10^lo_exp to 10^hi_exp, log-spaced, the
+ * last exactly 10^hi_exp (n == 1 gives the start; n == 0 writes nothing). core_grid_linear
+ * spaces start..stop linearly instead, the ends exact. Cannot fail. */
 void core_grid_log(double lo_exp, double hi_exp, size_t n, double *w);
 void core_grid_linear(double start, double stop, size_t n, double *w);
 

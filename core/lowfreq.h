@@ -10,26 +10,32 @@
 #include "core/core.h"
 #include "core/model.h"
 
-/* Low-frequency asymptote H(s) ~ K s^order of channel (out_i, in_j): order = (zeros at 0) -
+/* Every function here takes a valid model and valid channel indices (not checked).
+ *
+ * Low-frequency asymptote H(s) ~ K s^order of channel (out_i, in_j): order = (zeros at 0) -
  * (poles at 0) (a cluster of k roots within about eps^(1/k) of 0, relative to the balanced
- * norm of A, counts as k roots at 0), K from the gain and the nonzero poles and zeros. K = 0, order = 0 for an
- * identically zero channel. CORE_OK, CORE_ENOMEM or CORE_ENUMERIC. */
+ * norm of A, counts as k roots at 0), K from the gain and the nonzero poles and zeros.
+ * K = 0, order = 0 for an identically zero channel. CORE_OK, CORE_ENOMEM or CORE_ENUMERIC
+ * (then order = 0, K = 0). */
 int core_lowfreq_asymptote(const core_ss *sys, int out_i, int in_j, int *order, double *K);
 
 /* Continuous phase of channel (out_i, in_j) at w_ref > 0, in degrees, on the branch of its
  * low-frequency asymptote: 90*order (+180 when K < 0) at w = 0+, plus the change of
  * arg(j w - r) of every nonzero pole and zero r from w = 0 to w_ref. 0 for a zero channel.
- * A response value at w_ref is placed on the 360-degree branch nearest this. */
+ * A response value at w_ref is placed on the 360-degree branch nearest this. Poles of models
+ * of order <= 2 come from core_lowfreq_poles_small. CORE_OK, CORE_ENOMEM or CORE_ENUMERIC
+ * (then *phase_deg = 0). */
 int core_lowfreq_phase_at(const core_ss *sys, int out_i, int in_j, double w_ref,
                           double *phase_deg);
 
-/* The poles of a model of order n <= 2 in closed form (CORE_EINVAL for n > 2), the ones
- * core_lowfreq_phase_at uses: for n = 2, m +- sqrt(((a - d) / 2)^2 + b c) with m = (a + d) / 2
- * after an exact power-of-two scaling, the real root of smaller magnitude as det A over the
- * other. They agree with core_ss_poles (LAPACK's dgeev) to rounding, relative to the size of
- * A (to about sqrt(eps) near a double root, as for any method), and cost ~50 operations
- * instead of ~8,000 instructions: the phase anchor only picks a 360-degree branch, which
- * rounding does not move. CORE_ENUMERIC for a non-finite entry. */
+/* The poles of a model of order n <= 2 in closed form into poles (caller owns, n entries;
+ * CORE_EINVAL for n > 2), the ones core_lowfreq_phase_at uses: for n = 2,
+ * m +- sqrt(((a - d) / 2)^2 + b c) with m = (a + d) / 2 after an exact power-of-two scaling,
+ * the real root of smaller magnitude as det A over the other. They agree with core_ss_poles
+ * (LAPACK's dgeev) to rounding, relative to the size of A (to about sqrt(eps) near a double
+ * root, as for any method), and cost ~50 operations instead of ~8,000 instructions: the
+ * phase anchor only picks a 360-degree branch, which rounding does not move. CORE_ENUMERIC
+ * for a non-finite entry of A. */
 int core_lowfreq_poles_small(const core_ss *sys, double complex *poles);
 
 /* Smallest and largest magnitude of the nonzero poles and zeros over every channel. *lo =

@@ -24,7 +24,8 @@ typedef struct core_stepinfo {
 
 /* stepinfo of the response y[0..n-1] at t_k = k*dt given its final value yfinal (the dcgain
  * for a stable model). NAN fields when undefined (yfinal not finite, or the response never
- * reaches a threshold within the samples). CORE_EINVAL when n < 2. */
+ * reaches a threshold within the samples). CORE_EINVAL when n < 2, dt is not finite and
+ * positive, or a sample is not finite (or y, out NULL). */
 int core_stepinfo_compute(const double *y, size_t n, double dt, double yfinal,
                           core_stepinfo *out);
 
@@ -37,16 +38,20 @@ typedef struct core_damp_entry {
 } core_damp_entry;
 
 /* One entry per pole of sys (n entries, caller owns), sorted by wn ascending (ties by
- * imaginary part ascending). */
+ * imaginary part ascending). CORE_EINVAL (NULL arguments), CORE_ENOMEM, CORE_ENUMERIC
+ * (eigenvalues). */
 int core_damp(const core_ss *sys, core_damp_entry *out);
 
-/* DC gain G(0) = D - C A^-1 B (p*m row-major). Channels with a pole at s = 0 get INFINITY
- * (with the sign of the low-frequency asymptote) and the function still returns CORE_OK. */
+/* DC gain G(0) = D - C A^-1 B into G (p*m row-major, caller owns); an entry within rounding
+ * of zero is 0. Channels with a pole at s = 0 get INFINITY (with the sign of the
+ * low-frequency asymptote) and the function still returns CORE_OK. Errors: CORE_EINVAL (NULL
+ * arguments), CORE_ENOMEM, CORE_ENUMERIC. */
 int core_dcgain(const core_ss *sys, double *G);
 
 /* -3 dB bandwidth of channel (out_i, in_j): the first frequency where |H| falls 3 dB below
  * |H(0)|, bracketed on a grid and refined to full precision. INFINITY when it never does;
- * NAN (and CORE_OK) when the DC gain is zero or infinite. */
+ * NAN (and CORE_OK) when the DC gain is zero or infinite. Errors: CORE_EINVAL (NULL arguments
+ * or an index out of range), CORE_ENOMEM, CORE_ENUMERIC; *bw is then NAN. */
 int core_bandwidth(const core_ss *sys, int out_i, int in_j, double *bw);
 
 typedef struct core_margins {
@@ -58,10 +63,12 @@ typedef struct core_margins {
 } core_margins;
 
 /* Classical margins of the loop L = channel (out_i, in_j), as MATLAB margin reports them
- * (the smallest margins when several crossovers exist). */
+ * (the smallest margins when several crossovers exist). Errors: CORE_EINVAL (NULL arguments
+ * or an index out of range), CORE_ENOMEM, CORE_ENUMERIC. */
 int core_margins_compute(const core_ss *sys, int out_i, int in_j, core_margins *out);
 
-/* 1 if every pole has Re p < 0 (n == 0 counts as stable), 0 otherwise, negative on error. */
+/* 1 if every pole has Re p < 0 (n == 0 counts as stable), 0 otherwise, or a negative
+ * core_err (CORE_EINVAL for NULL, CORE_ENOMEM, CORE_ENUMERIC). */
 int core_is_stable(const core_ss *sys);
 
 #endif

@@ -21,7 +21,8 @@ int core_lyap(const double *A, int n, const double *Q, double *X);
 
 /* Variance of output out_i when input in_j alone is white noise of one-sided level psd_level
  * (per rad/s). D must be zero for that channel (white noise through D has infinite variance):
- * CORE_EINVAL otherwise. CORE_EUNSTABLE for an unstable model. */
+ * CORE_EINVAL otherwise, and for an index out of range or a psd_level not finite and >= 0.
+ * CORE_EUNSTABLE for an unstable model; CORE_ENOMEM, CORE_ENUMERIC as core_lyap. */
 int core_output_variance(const core_ss *sys, int out_i, int in_j, double psd_level,
                          double *variance);
 

@@ -27,16 +27,19 @@ int core_expm(const double *A, int n, double *E);
 int core_lsim(const core_ss *sys, const double *u, size_t nt, double dt, const double *x0,
               core_hold hold, double *y, double *x_final, const core_ctl *ctl);
 
-/* Unit step and unit impulse responses of every channel, channel-major y[(i*m+j)*nt + k],
- * sampled at t_k = k*dt. The impulse response is C e^{At} B (a D term, a Dirac at t = 0, is
- * not representable and is left out, as scipy.signal.impulse does). */
+/* Unit step and unit impulse responses of every channel, channel-major y[(i*m+j)*nt + k]
+ * (caller owns p*m*nt), sampled at t_k = k*dt. The impulse response is C e^{At} B (a D term,
+ * a Dirac at t = 0, is not representable and is left out, as scipy.signal.impulse does).
+ * Polls ctl. Errors: CORE_EINVAL (invalid model, nt == 0, dt not finite and positive),
+ * CORE_ENOMEM, CORE_ENUMERIC (the discretization), CORE_ECANCELED. */
 int core_step(const core_ss *sys, size_t nt, double dt, double *y, const core_ctl *ctl);
 int core_impulse(const core_ss *sys, size_t nt, double dt, double *y, const core_ctl *ctl);
 
 /* Automatic time grid for step/impulse (DOMAIN.md): every significant mode decays to 0.1%
  * (ln 1000 / |Re p|), oscillatory modes get ~5 cycles at >= 25 points per cycle, integrators
  * and unstable poles stretch it; at most max_points samples. Writes stop time and dt
- * (so that the grid is 0, dt, ..., stop with nt = round(stop/dt) + 1 <= max_points). */
+ * (so that the grid is 0, dt, ..., stop with nt = round(stop/dt) + 1 <= max_points).
+ * Errors: CORE_EINVAL (invalid model, max_points < 2), CORE_ENOMEM, CORE_ENUMERIC. */
 int core_time_auto(const core_ss *sys, size_t max_points, double *stop, double *dt);
 
 #endif
