@@ -207,6 +207,15 @@ if(LTI_TOUR_PYTHON_OK AND TARGET ltid)
                        ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 endif()
 
+# core/'s layering: the includes of core/ against the block of core/README.md, no forbidden
+# headers, every file opening with a comment (tests/core/check_layers.py, plain Python 3).
+if(LTI_PYTHON)
+  add_test(NAME core_layers
+           COMMAND ${LTI_PYTHON} ${CMAKE_SOURCE_DIR}/tests/core/check_layers.py
+                   ${CMAKE_SOURCE_DIR})
+  set_tests_properties(core_layers PROPERTIES LABELS core TIMEOUT 60)
+endif()
+
 # The load suite (tests/server/test_load.c) also carries the label "load" (ctest -L load).
 if(TEST server_test_load)
   set_property(TEST server_test_load APPEND PROPERTY LABELS load)
