@@ -122,7 +122,9 @@ if(TARGET ltsrv)
 endif()
 
 if(EXISTS ${CMAKE_SOURCE_DIR}/server/lti_main.c)
-  add_executable(lti server/lti_main.c)
+  # lti links the api alone (no HTTP, SQLite or threads); the flag-value parser it shares with
+  # ltid depends on libc only and is compiled in beside its main.
+  add_executable(lti server/lti_main.c server/flagval.c)
   target_link_libraries(lti PRIVATE ltapi)
   set_target_properties(lti PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 endif()

@@ -1,26 +1,29 @@
+/* ltid's flags and LTID_* variables (see config.h): the table of flags with their ranges and
+ * defaults, the parsing of argv and the environment over the defaults, and --help. */
 #include "server/config.h"
 
 #include <arpa/inet.h>
 #include <ctype.h>
-#include <errno.h>
 #include <limits.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
 
 #include "api/api.h"
+#include "server/flagval.h"
 
 #ifndef LTI_VERSION
 #define LTI_VERSION "0.0.0"
 #endif
 
-typedef enum opt_kind { K_INT, K_SIZE, K_DURATION, K_STRING, K_ADDR, K_LEVEL } opt_kind;
+/* K_SIZE: bytes; K_COUNT: a number of things, written like a size ("2M"). */
+typedef enum opt_kind { K_INT, K_SIZE, K_COUNT, K_DURATION, K_STRING, K_ADDR, K_LEVEL } opt_kind;
 
 typedef struct opt {
     const char *flag;      /* without the leading "--" */
     opt_kind kind;
     size_t offset;         /* into srv_config */
-    int64_t min, max;      /* for K_INT, K_SIZE, K_DURATION */
+    int64_t min, max;      /* for K_INT, K_SIZE, K_COUNT, K_DURATION */
     const char *def;       /* default, as --help shows it */
     const char *help;
 } opt;
@@ -35,10 +38,10 @@ static const opt opts[] = {
     {"job-workers", K_INT, OFF(job_workers), 0, 1024, "half of --workers",
      "job worker threads (apart: jobs never block analyses)"},
     {"http-threads", K_INT, OFF(http_threads), 1, 256, "2", "HTTP threads (they never compute)"},
-    {"queue", K_SIZE, OFF(queue), 1, 1000000, "1024", "analyses that may wait; then 503"},
+    {"queue", K_COUNT, OFF(queue), 1, 1000000, "1024", "analyses that may wait; then 503"},
     {"max-body", K_SIZE, OFF(max_body), 1024, (int64_t)1 << 32, "16MiB",
      "largest request body; then 413"},
-    {"max-points", K_SIZE, OFF(max_points), 1, (int64_t)1 << 40, "2000000",
+    {"max-points", K_COUNT, OFF(max_points), 1, (int64_t)1 << 40, "2000000",
      "samples or frequencies in one array"},
     {"max-order", K_INT, OFF(max_order), 1, 100000, "500", "states of a model"},
     {"cache-max-bytes", K_SIZE, OFF(cache_max_bytes), 0, INT64_MAX, "256MiB",
@@ -105,61 +108,6 @@ void srv_config_default(srv_config *cfg)
     };
 }
 
-int srv_parse_size(const char *s, uint64_t *out)
-{
-    char *end = NULL;
-    if (s == NULL || !isdigit((unsigned char)s[0]))
-        return -1;
-    errno = 0;
-    unsigned long long v = strtoull(s, &end, 10);
-    if (errno != 0)
-        return -1;
-    while (*end == ' ')
-        end++;
-    unsigned shift = 0;
-    switch (toupper((unsigned char)*end)) {
-    case 'K': shift = 10; end++; break;
-    case 'M': shift = 20; end++; break;
-    case 'G': shift = 30; end++; break;
-    case 'T': shift = 40; end++; break;
-    default: break;
-    }
-    if (shift != 0 && *end == 'i')
-        end++;
-    if (*end == 'B' || (shift != 0 && *end == 'b'))
-        end++;
-    if (*end != '\0')
-        return -1;
-    if (shift != 0 && v > (UINT64_MAX >> shift))
-        return -1;
-    *out = (uint64_t)v << shift;
-    return 0;
-}
-
-int srv_parse_duration(const char *s, int64_t *out)
-{
-    char *end = NULL;
-    if (s == NULL || !isdigit((unsigned char)s[0]))
-        return -1;
-    errno = 0;
-    long long v = strtoll(s, &end, 10);
-    if (errno != 0)
-        return -1;
-    int64_t mult = 1;
-    switch (*end) {
-    case '\0': break;
-    case 's': mult = 1; end++; break;
-    case 'm': mult = 60; end++; break;
-    case 'h': mult = 3600; end++; break;
-    case 'd': mult = 86400; end++; break;
-    default: return -1;
-    }
-    if (*end != '\0' || v > INT64_MAX / mult)
-        return -1;
-    *out = (int64_t)v * mult;
-    return 0;
-}
-
 static int parse_level(const char *s, srv_log_level *out)
 {
     static const char *const names[] = {"error", "warn", "info", "debug"};
@@ -177,29 +125,34 @@ static int apply(srv_config *cfg, const opt *o, const char *value, const char *s
                  char *err, size_t errsz)
 {
     char *field = (char *)cfg + o->offset;
+    char msg[256];
     int64_t v = 0;
     uint64_t u = 0;
+    int rc;
     switch (o->kind) {
-    case K_INT: {
-        char *end = NULL;
-        errno = 0;
-        long long x = strtoll(value, &end, 10);
-        if (value[0] == '\0' || *end != '\0' || errno != 0 || x < o->min || x > o->max)
-            goto bad_range;
-        *(int *)(void *)field = (int)x;
+    case K_INT:
+        if (srv_flag_int(o->flag, value, o->min, o->max, &v, msg, sizeof msg) != 0)
+            goto bad_value;
+        *(int *)(void *)field = (int)v;
         return 0;
-    }
     case K_SIZE:
-        if (srv_parse_size(value, &u) != 0 || u < (uint64_t)o->min || u > (uint64_t)o->max)
-            goto bad_range;
+    case K_COUNT:
+        if (o->kind == K_SIZE)
+            rc = srv_flag_size(o->flag, value, (uint64_t)o->min, (uint64_t)o->max, &u, msg,
+                               sizeof msg);
+        else
+            rc = srv_flag_count(o->flag, value, (uint64_t)o->min, (uint64_t)o->max, &u, msg,
+                                sizeof msg);
+        if (rc != 0)
+            goto bad_value;
         if (o->offset == OFF(cache_max_bytes))
             *(uint64_t *)(void *)field = u;
         else
             *(size_t *)(void *)field = (size_t)u;
         return 0;
     case K_DURATION:
-        if (srv_parse_duration(value, &v) != 0 || v < o->min || v > o->max)
-            goto bad_range;
+        if (srv_flag_duration(o->flag, value, o->min, o->max, &v, msg, sizeof msg) != 0)
+            goto bad_value;
         *(int *)(void *)field = (int)v;
         return 0;
     case K_STRING:
@@ -228,18 +181,8 @@ static int apply(srv_config *cfg, const opt *o, const char *value, const char *s
         return 0;
     }
     return -1;
-bad_range:
-    if (o->kind == K_INT)
-        snprintf(err, errsz, "%s: --%s '%s': expected an integer from %lld to %lld", source,
-                 o->flag, value, (long long)o->min, (long long)o->max);
-    else if (o->kind == K_SIZE)
-        snprintf(err, errsz, "%s: --%s '%s': expected a size from %lld to %lld bytes "
-                 "(suffixes K, M, G, e.g. 16MiB)", source, o->flag, value,
-                 (long long)o->min, (long long)o->max);
-    else
-        snprintf(err, errsz, "%s: --%s '%s': expected seconds from %lld to %lld "
-                 "(suffixes s, m, h, d)", source, o->flag, value, (long long)o->min,
-                 (long long)o->max);
+bad_value:
+    snprintf(err, errsz, "%s: %s", source, msg);
     return -1;
 }
 

@@ -1,5 +1,6 @@
 /* ltid's configuration: command-line flags, each also an environment variable LTID_<NAME>
- * (LTID_PORT for --port, LTID_MAX_BODY for --max-body ...). A flag beats its variable. */
+ * (LTID_PORT for --port, LTID_MAX_BODY for --max-body ...). A flag beats its variable. Sizes,
+ * durations and integers are read by server/flagval.h, the parser lti's limits use too. */
 #ifndef LTI_SERVER_CONFIG_H
 #define LTI_SERVER_CONFIG_H
 
@@ -51,11 +52,5 @@ int srv_config_parse(srv_config *cfg, int argc, char **argv,
 
 /* Writes the --help text (every flag, its variable and its default) to out. */
 void srv_config_usage(FILE *out);
-
-/* Helpers, exposed for tests. Return 0, or -1 on a malformed or out-of-range value. */
-/* "16777216", "16MiB", "16M", "64k", "1G" (binary multiples; optional "B"/"iB"). */
-int srv_parse_size(const char *s, uint64_t *out);
-/* Seconds: "300", "300s", "5m", "24h", "7d". */
-int srv_parse_duration(const char *s, int64_t *out);
 
 #endif

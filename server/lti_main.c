@@ -1,12 +1,14 @@
 /* lti: one analysis from the command line, through exactly the calls the daemon makes.
  *
- *   lti [--csv] ANALYSIS [FILE|-]
+ *   lti [--csv] [--max-body SIZE] [--max-points N] [--max-order N] ANALYSIS [FILE|-]
  *
  * Reads the request (FILE, or standard input for - or no FILE), writes the result body to
- * standard output. Exit status: 0 success; 2 an invalid request (the problem+json on standard
- * output); 1 an internal failure (a message on standard error). */
-#include <errno.h>
+ * standard output. The limits are ltid's flags of the same names, read by the same parser
+ * (server/flagval.h): "--max-body 64MiB" or "--max-body=64MiB". Exit status: 0 success; 2 an
+ * invalid request (the problem+json on standard output) or command line (a message on
+ * standard error); 1 an internal failure (a message on standard error). */
 #include <fcntl.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -14,6 +16,7 @@
 #include <unistd.h>
 
 #include "api/api.h"
+#include "server/flagval.h"
 
 /* OpenBLAS starts its worker threads when it is loaded, before main can ask for one thread
  * (core_runtime_init), and they spin on sched_yield for a while before they sleep: as long
@@ -32,11 +35,12 @@ static void usage(FILE *out)
                  "       lti --help | --version\n\n"
                  "Runs one ltid analysis on the JSON request in FILE (standard input for - or\n"
                  "no FILE) and writes the result to standard output (CSV with --csv).\n"
-                 "Exit status: 0 success, 2 invalid request (problem+json on standard output),\n"
-                 "1 internal failure.\n\n"
-                 "Limits (the daemon's flags of the same names):\n"
-                 "  --max-body BYTES   largest request (default %zu)\n"
-                 "  --max-points N     samples or frequencies per array (default %zu)\n"
+                 "Exit status: 0 success, 2 invalid request (problem+json on standard output)\n"
+                 "or command line (a message on standard error), 1 internal failure.\n\n"
+                 "Limits (the daemon's flags of the same names and values; --flag VALUE or\n"
+                 "--flag=VALUE; sizes and counts take the suffixes K, M, G, T, as in 64MiB):\n"
+                 "  --max-body SIZE    largest request in bytes (default %zu)\n"
+                 "  --max-points N     samples or frequencies per array, 2M too (default %zu)\n"
                  "  --max-order N      states of a model (default %d)\n\nAnalyses:",
             lim.max_body, lim.max_points, lim.max_order);
     for (size_t i = 0; names[i] != NULL; i++)
@@ -81,26 +85,68 @@ static char *read_all(FILE *in, size_t max, size_t *len)
     return buf;
 }
 
-/* Parses a positive decimal count for flag; returns 0 or -1 (with a message). */
-static int parse_count(const char *flag, const char *text, unsigned long long max,
-                       unsigned long long *out)
-{
-    char *end = NULL;
-    unsigned long long v;
+/* The limits lti takes: ltid's flags of the same names, with the same kind of value (a size
+ * for the body, a count written like a size for points, an integer for order). */
+typedef enum limit_id { LIMIT_BODY, LIMIT_POINTS, LIMIT_ORDER } limit_id;
 
-    if (text == NULL) {
-        fprintf(stderr, "lti: %s needs a value\n", flag);
+static const struct limit_flag {
+    const char *flag; /* without the leading "--" */
+    limit_id id;
+    uint64_t min, max;
+} limit_flags[] = {
+    {"max-body", LIMIT_BODY, 1, (uint64_t)1 << 40},
+    {"max-points", LIMIT_POINTS, 1, (uint64_t)1 << 40},
+    {"max-order", LIMIT_ORDER, 1, 100000},
+};
+
+/* If argv[*i] is a limit flag, "--flag VALUE" or "--flag=VALUE", stores its value in lim,
+ * leaves *i on the last argument it used and returns 1. Returns 0 for any other argument, and
+ * -1 with a message naming the flag on standard error when the value is missing or bad. */
+static int parse_limit(int argc, char **argv, int *i, api_limits *lim)
+{
+    const char *arg = argv[*i], *value;
+    const struct limit_flag *f = NULL;
+    char msg[256];
+    size_t len;
+
+    if (strncmp(arg, "--", 2) != 0)
+        return 0;
+    len = strcspn(arg + 2, "=");
+    for (size_t k = 0; k < sizeof limit_flags / sizeof limit_flags[0]; k++)
+        if (strlen(limit_flags[k].flag) == len && strncmp(arg + 2, limit_flags[k].flag, len) == 0)
+            f = &limit_flags[k];
+    if (f == NULL)
+        return 0;
+    if (arg[2 + len] == '=') {
+        value = arg + 2 + len + 1;
+    } else if (*i + 1 < argc) {
+        value = argv[++*i];
+    } else {
+        fprintf(stderr, "lti: --%s needs a value\n", f->flag);
         return -1;
     }
-    errno = 0;
-    v = strtoull(text, &end, 10);
-    if (errno != 0 || end == text || *end != '\0' || text[0] == '-' || v == 0 || v > max) {
-        fprintf(stderr, "lti: %s: '%s' is not a whole number from 1 to %llu\n", flag, text,
-                max);
-        return -1;
+    if (f->id == LIMIT_ORDER) {
+        int64_t v;
+        if (srv_flag_int(f->flag, value, (int64_t)f->min, (int64_t)f->max, &v, msg,
+                         sizeof msg) != 0)
+            goto bad_value;
+        lim->max_order = (int)v;
+    } else {
+        uint64_t u;
+        if (f->id == LIMIT_BODY) {
+            if (srv_flag_size(f->flag, value, f->min, f->max, &u, msg, sizeof msg) != 0)
+                goto bad_value;
+            lim->max_body = (size_t)u;
+        } else {
+            if (srv_flag_count(f->flag, value, f->min, f->max, &u, msg, sizeof msg) != 0)
+                goto bad_value;
+            lim->max_points = (size_t)u;
+        }
     }
-    *out = v;
-    return 0;
+    return 1;
+bad_value:
+    fprintf(stderr, "lti: %s\n", msg);
+    return -1;
 }
 
 /* A large reply into a pipe goes 64 KiB (the default pipe buffer) at a time, each a wake-up
@@ -144,22 +190,11 @@ int main(int argc, char **argv)
         blas_thread_shutdown_();
     api_limits_default(&lim);
     for (int i = 1; i < argc; i++) {
-        unsigned long long v;
-        if (strcmp(argv[i], "--max-body") == 0 || strcmp(argv[i], "--max-points") == 0
-            || strcmp(argv[i], "--max-order") == 0) {
-            int order = strcmp(argv[i], "--max-order") == 0;
-            if (parse_count(argv[i], i + 1 < argc ? argv[i + 1] : NULL,
-                            order ? 100000ULL : (1ULL << 40), &v) != 0)
-                return 1;
-            if (strcmp(argv[i], "--max-body") == 0)
-                lim.max_body = (size_t)v;
-            else if (order)
-                lim.max_order = (int)v;
-            else
-                lim.max_points = (size_t)v;
-            i++;
+        int limit = parse_limit(argc, argv, &i, &lim);
+        if (limit < 0)
+            return 2;
+        if (limit > 0)
             continue;
-        }
         if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
             usage(stdout);
             return 0;
@@ -176,12 +211,12 @@ int main(int argc, char **argv)
             file = argv[i];
         } else {
             usage(stderr);
-            return 1;
+            return 2;
         }
     }
     if (analysis == NULL) {
         usage(stderr);
-        return 1;
+        return 2;
     }
     if (file != NULL && strcmp(file, "-") != 0) {
         in = fopen(file, "rb");

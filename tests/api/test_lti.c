@@ -1,6 +1,7 @@
 /* The lti command (server/lti_main.c) run as a program, and the example requests of
  * docs/examples: exit statuses as documented (0 success, 2 invalid request with the problem
- * on standard output, 1 internal failure), the outputs by value. */
+ * on standard output or a bad command line, 1 internal failure), the outputs by value, and
+ * the limit flags read as ltid reads them. */
 #include <check.h>
 #include <math.h>
 #include <stdio.h>
@@ -11,8 +12,10 @@
 #include "util_api.h"
 
 /* Runs "<build>/lti args" with stdin from input_file (NULL: /dev/null); returns the exit
- * status and the standard output (malloc'd) in *out. */
-static int run_lti(const char *args, const char *input_file, char **out)
+ * status and, in *out (malloc'd), the standard output, or the standard error when
+ * want_stderr (the standard output then goes to /dev/null). */
+static int run_lti_stream(const char *args, const char *input_file, int want_stderr,
+                          char **out)
 {
     const char *build = getenv("LTI_BUILD");
     char cmd[8192];
@@ -21,8 +24,9 @@ static int run_lti(const char *args, const char *input_file, char **out)
     char *buf = malloc(cap);
     int st;
 
-    snprintf(cmd, sizeof cmd, "'%s/lti' %s < '%s' 2>/dev/null", build, args,
-             input_file != NULL ? input_file : "/dev/null");
+    snprintf(cmd, sizeof cmd, "'%s/lti' %s < '%s' %s", build, args,
+             input_file != NULL ? input_file : "/dev/null",
+             want_stderr ? "2>&1 >/dev/null" : "2>/dev/null");
     p = popen(cmd, "r");
     ck_assert_ptr_nonnull(p);
     for (;;) {
@@ -40,6 +44,12 @@ static int run_lti(const char *args, const char *input_file, char **out)
     st = pclose(p);
     *out = buf;
     return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+/* run_lti_stream for the standard output. */
+static int run_lti(const char *args, const char *input_file, char **out)
+{
+    return run_lti_stream(args, input_file, 0, out);
 }
 
 static int have_paths(void)
@@ -163,6 +173,56 @@ START_TEST(csv_output)
 }
 END_TEST
 
+START_TEST(limit_flags)
+{
+    /* The limits take ltid's syntax (server/flagval.c): "--max-body 64MiB" and
+     * "--max-body=64MiB" (64 * 2^20 bytes) run the low-pass Bode (exit 0, the same bytes as
+     * without the flag), and so do --max-points 2M and --max-order=500. The limit is applied:
+     * the 105-byte request over --max-body 64 is refused with the problem 413 (exit 2). A bad
+     * value, a missing one or one out of range exits 2 with one line on standard error that
+     * names the flag and the value, as ltid's message does. */
+    char args[8192], file[4096], *plain, *out;
+    if (!have_paths())
+        return;
+    snprintf(file, sizeof file, "%s/docs/examples/bode_lowpass.json", getenv("LTI_SOURCE"));
+    snprintf(args, sizeof args, "bode '%s'", file);
+    ck_assert_int_eq(run_lti(args, NULL, &plain), 0);
+    static const char *const good[] = {"--max-body 64MiB", "--max-body=64MiB",
+                                       "--max-points 2M --max-order=500", "--max-body=1k"};
+    for (size_t i = 0; i < sizeof good / sizeof good[0]; i++) {
+        snprintf(args, sizeof args, "%s bode '%s'", good[i], file);
+        ck_assert_msg(run_lti(args, NULL, &out) == 0, "%s refused", good[i]);
+        ck_assert_str_eq(out, plain);
+        free(out);
+    }
+    free(plain);
+
+    snprintf(args, sizeof args, "--max-body 64 bode '%s'", file);
+    ck_assert_int_eq(run_lti(args, NULL, &out), 2);
+    ck_assert_ptr_nonnull(strstr(out, "413"));
+    free(out);
+
+    static const char *const bad[][2] = {
+        {"--max-body 12XB", "lti: --max-body '12XB': expected a size from 1 to 1099511627776 "
+                            "bytes (suffixes K, M, G, T, e.g. 16MiB)\n"},
+        {"--max-body=12XB", "lti: --max-body '12XB': expected a size from 1 to 1099511627776 "
+                            "bytes (suffixes K, M, G, T, e.g. 16MiB)\n"},
+        {"--max-points=0", "lti: --max-points '0': expected a count from 1 to 1099511627776 "
+                           "(suffixes K, M, G, T, e.g. 2M)\n"},
+        {"--max-order 5k", "lti: --max-order '5k': expected an integer from 1 to 100000\n"},
+    };
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        snprintf(args, sizeof args, "%s bode '%s'", bad[i][0], file);
+        ck_assert_msg(run_lti_stream(args, NULL, 1, &out) == 2, "%s: not exit 2", bad[i][0]);
+        ck_assert_str_eq(out, bad[i][1]);
+        free(out);
+    }
+    ck_assert_int_eq(run_lti_stream("bode --max-body", NULL, 1, &out), 2);
+    ck_assert_str_eq(out, "lti: --max-body needs a value\n");
+    free(out);
+}
+END_TEST
+
 static Suite *lti_suite(void)
 {
     Suite *s = suite_create("lti");
@@ -172,6 +232,7 @@ static Suite *lti_suite(void)
     tcase_add_test(tc, every_example_runs);
     tcase_add_test(tc, invalid_request_exits_2);
     tcase_add_test(tc, csv_output);
+    tcase_add_test(tc, limit_flags);
     suite_add_tcase(s, tc);
     return s;
 }

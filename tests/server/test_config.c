@@ -113,26 +113,65 @@ START_TEST(test_help_lists_flags)
 }
 END_TEST
 
-START_TEST(test_parse_helpers)
+static const char *env_max_body(const char *name)
 {
-    /* Expected: binary multiples (16MiB = 16 * 2^20 = 16777216; 1G = 2^30), plain bytes,
-     * durations (5m = 300, 1d = 86400), and malformed inputs refused. */
-    uint64_t u;
-    int64_t d;
-    ck_assert_int_eq(srv_parse_size("16MiB", &u), 0);
-    ck_assert_uint_eq(u, 16777216u);
-    ck_assert_int_eq(srv_parse_size("1G", &u), 0);
-    ck_assert_uint_eq(u, 1073741824u);
-    ck_assert_int_eq(srv_parse_size("512", &u), 0);
-    ck_assert_uint_eq(u, 512u);
-    ck_assert_int_eq(srv_parse_size("-1", &u), -1);
-    ck_assert_int_eq(srv_parse_size("12Q", &u), -1);
-    ck_assert_int_eq(srv_parse_duration("5m", &d), 0);
-    ck_assert_int_eq(d, 300);
-    ck_assert_int_eq(srv_parse_duration("1d", &d), 0);
-    ck_assert_int_eq(d, 86400);
-    ck_assert_int_eq(srv_parse_duration("1w", &d), -1);
-    ck_assert_int_eq(srv_parse_duration("", &d), -1);
+    if (strcmp(name, "LTID_MAX_BODY") == 0)
+        return "64MiB";
+    if (strcmp(name, "LTID_JOB_TTL") == 0)
+        return "1w";
+    return NULL;
+}
+
+static const char *env_max_body_only(const char *name)
+{
+    return strcmp(name, "LTID_MAX_BODY") == 0 ? "64MiB" : NULL;
+}
+
+START_TEST(test_size_suffixes_and_messages)
+{
+    /* Expected: --max-body 64MiB = 64 * 2^20 = 67108864 bytes whether given as "--flag=value",
+     * "--flag value" or LTID_MAX_BODY, and --max-points takes a size too (2M = 2097152); a bad
+     * value is refused with the message of server/flagval.c after where it came from, exactly
+     * (ltid's --max-body range is 1024 .. 2^32 = 4294967296; --job-ttl 1 .. INT_MAX). */
+    char *forms[][3] = {{"ltid", "--max-body=64MiB", NULL}, {"ltid", "--max-body", "64MiB"}};
+    for (size_t i = 0; i < 2; i++) {
+        srv_config cfg;
+        srv_config_default(&cfg);
+        char err[256];
+        ck_assert_msg(parse(&cfg, forms[i][2] != NULL ? 3 : 2, forms[i], err, sizeof err) == 0,
+                      "%s", err);
+        ck_assert_uint_eq(cfg.max_body, 67108864u);
+    }
+    srv_config cfg;
+    srv_config_default(&cfg);
+    char err[256];
+    char *points[] = {"ltid", "--max-points=2M", NULL};
+    ck_assert_int_eq(parse(&cfg, 2, points, err, sizeof err), 0);
+    ck_assert_uint_eq(cfg.max_points, 2097152u);
+
+    FILE *sink = fopen("/dev/null", "w");
+    char *none[] = {"ltid", NULL};
+    srv_config_default(&cfg);
+    ck_assert_int_eq(srv_config_parse(&cfg, 1, none, env_max_body_only, sink, err, sizeof err),
+                     0);
+    ck_assert_uint_eq(cfg.max_body, 67108864u);
+    srv_config_default(&cfg);
+    ck_assert_int_eq(srv_config_parse(&cfg, 1, none, env_max_body, sink, err, sizeof err), -1);
+    ck_assert_str_eq(err, "LTID_JOB_TTL: --job-ttl '1w': expected seconds from 1 to "
+                          "2147483647 (suffixes s, m, h, d)");
+    fclose(sink);
+
+    char *bad[] = {"ltid", "--max-body", "12XB", NULL};
+    srv_config_default(&cfg);
+    ck_assert_int_eq(parse(&cfg, 3, bad, err, sizeof err), -1);
+    ck_assert_str_eq(err, "command line: --max-body '12XB': expected a size from 1024 to "
+                          "4294967296 bytes (suffixes K, M, G, T, e.g. 16MiB)");
+    char *small[] = {"ltid", "--max-body=1KiB", NULL};
+    ck_assert_int_eq(parse(&cfg, 2, small, err, sizeof err), 0);
+    ck_assert_uint_eq(cfg.max_body, 1024u);
+    char *tiny[] = {"ltid", "--max-body=1023", NULL};
+    ck_assert_int_eq(parse(&cfg, 2, tiny, err, sizeof err), -1);
+    ck_assert_ptr_nonnull(strstr(err, "--max-body '1023'"));
 }
 END_TEST
 
@@ -144,7 +183,7 @@ static Suite *config_suite(void)
     tcase_add_test(tc, test_flags_and_env);
     tcase_add_test(tc, test_bad_values);
     tcase_add_test(tc, test_help_lists_flags);
-    tcase_add_test(tc, test_parse_helpers);
+    tcase_add_test(tc, test_size_suffixes_and_messages);
     suite_add_tcase(s, tc);
     return s;
 }
