@@ -122,7 +122,9 @@ if(TARGET ltsrv)
 endif()
 
 if(EXISTS ${CMAKE_SOURCE_DIR}/server/lti_main.c)
-  add_executable(lti server/lti_main.c)
+  # lti links the api alone (no HTTP, SQLite or threads); the flag-value parser it shares with
+  # ltid depends on libc only and is compiled in beside its main.
+  add_executable(lti server/lti_main.c server/flagval.c)
   target_link_libraries(lti PRIVATE ltapi)
   set_target_properties(lti PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 endif()
@@ -205,6 +207,15 @@ if(LTI_TOUR_PYTHON_OK AND TARGET ltid)
            COMMAND ${LTI_PYTHON} ${CMAKE_SOURCE_DIR}/tests/tour/check_tour.py ${tour_args})
   set_tests_properties(homework_tour_ltid PROPERTIES LABELS tour TIMEOUT 600
                        ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+endif()
+
+# core/'s layering: the includes of core/ against the block of core/README.md, no forbidden
+# headers, every file opening with a comment (tests/core/check_layers.py, plain Python 3).
+if(LTI_PYTHON)
+  add_test(NAME core_layers
+           COMMAND ${LTI_PYTHON} ${CMAKE_SOURCE_DIR}/tests/core/check_layers.py
+                   ${CMAKE_SOURCE_DIR})
+  set_tests_properties(core_layers PROPERTIES LABELS core TIMEOUT 60)
 endif()
 
 # The load suite (tests/server/test_load.c) also carries the label "load" (ctest -L load).
