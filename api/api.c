@@ -5,6 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "api/canon.h"
 #include "api/fastjson.h"
 #include "api/internal.h"
 #include "api/quickjson.h"
@@ -254,15 +255,14 @@ int api_prepare(const char *analysis, const char *body, size_t len, const api_li
         size_t text_len = fast.text != NULL ? fast.len : len;
         /* the quick reader builds the same tree for the plain bodies it takes (see
          * api/quickjson.h); jansson reads the rest and reports every error */
-        if (api_quick_json_enabled)
-            root = api_quick_load(text, text_len);
+        root = api_quick_load(text, text_len);
         if (root == NULL)
             root = json_loadb(text, text_len,
                               JSON_REJECT_DUPLICATES | JSON_DECODE_ANY | JSON_ALLOW_NUL |
                                   JSON_DECODE_INT_AS_REAL,
                               &jerr);
     }
-    if (root != NULL && api_fast_restore(root, &fast) != 0)
+    if (root != NULL && api_fast_restore(root, &fast, &api_request_packed_places) != 0)
         goto internal;
     if (root == NULL)
         api_fast_error_place(&fast, body, len, &jerr);

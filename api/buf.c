@@ -306,6 +306,30 @@ int api_buf_json_string(api_buf *b, const char *s)
     return api_buf_append(b, "\"", 1);
 }
 
+/* Appends s as one CSV field (RFC 4180 section 2, rules 6 and 7): quoted only when it holds
+ * a comma, a quote or a line break, each quote inside doubled. Returns 0, or -1 (failed,
+ * freed). */
+int api_buf_csv_field(api_buf *b, const char *s)
+{
+    const char *p = s;
+
+    assert(s != NULL);
+    if (strpbrk(s, ",\"\r\n") == NULL)
+        return api_buf_puts(b, s);
+    api_buf_append(b, "\"", 1);
+    for (;;) {
+        const char *quote = strchr(p, '"');
+        if (quote == NULL)
+            break;
+        /* up to and with the quote, then the quote again */
+        api_buf_append(b, p, (size_t)(quote + 1 - p));
+        api_buf_append(b, "\"", 1);
+        p = quote + 1;
+    }
+    api_buf_puts(b, p);
+    return api_buf_append(b, "\"", 1);
+}
+
 /* Hands out the bytes (malloc'd, NUL-terminated; "" when empty) with their length in *len
  * (len may be NULL) and empties the buffer. NULL (and *len 0) when the buffer had failed or
  * no memory is left for the empty string. The caller frees. */

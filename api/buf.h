@@ -34,6 +34,9 @@ int api_buf_double(api_buf *b, double x);
 int api_buf_doubles(api_buf *b, const double *x, size_t n, size_t stride);
 /* Appends s (NUL-terminated UTF-8) as a JSON string literal, escaped. */
 int api_buf_json_string(api_buf *b, const char *s);
+/* Appends s (NUL-terminated) as one CSV field (RFC 4180 section 2): as it is, or, when it
+ * holds a comma, a double quote, CR or LF, between double quotes with each quote doubled. */
+int api_buf_csv_field(api_buf *b, const char *s);
 /* Hands out the bytes (NUL-terminated, malloc'd; an empty buffer gives ""), stores the length
  * in *len (may be NULL) and resets the buffer. NULL if the buffer failed. Caller frees. */
 char *api_buf_take(api_buf *b, size_t *len);

@@ -1,13 +1,13 @@
-/* Canonical JSON: keys sorted by their bytes, numbers as api_fmt_double writes them (so 1,
- * 1.0 and 1e0 are one spelling), no whitespace, strings escaped minimally (", \, control
- * characters as \u00XX except \b \f \n \r \t). Two requests that mean the same have the same
- * canonical text, hence the same cache key. */
+/* The canonical JSON writer of api/canon.h: numbers as api_fmt_double writes them (so 1,
+ * 1.0 and 1e0 are one spelling), keys sorted by their bytes, no whitespace. api/api.c makes
+ * cache keys from the canonical text of a request, so two requests that mean the same get
+ * the same key. */
+#include "api/canon.h"
+
 #include <stdlib.h>
 #include <string.h>
 
 #include "api/fastjson.h"
-#include "api/internal.h"
-#include "api/numfmt.h"
 
 typedef struct key_ref {
     const char *key;

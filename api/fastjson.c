@@ -379,17 +379,13 @@ void api_fast_packed_copy(const json_t *v, double *out)
         memcpy(out, json_string_value(v) + PACK_HEAD_LEN, n * sizeof *out);
 }
 
-/* Where a placeholder may stay packed: the value of a key read with vc_numbers ("signal",
- * "t", "w", "num", "den", "u") or an element of the array under "u" (one array per input).
- * Everything else (matrices, roots, x0, a compare's "submitted" result) gets a jansson
- * array as before. */
-enum { PLACE_OTHER, PLACE_KEY, PLACE_U_ELEMENT };
-
-static int packable_key(const char *key)
+/* Is key one of the NULL-terminated list (a NULL list holds nothing)? */
+static int listed(const char *const *list, const char *key)
 {
-    static const char *const keys[] = {"signal", "t", "w", "num", "den", "u", NULL};
-    for (int k = 0; keys[k] != NULL; k++) {
-        if (strcmp(keys[k], key) == 0)
+    if (list == NULL)
+        return 0;
+    for (size_t k = 0; list[k] != NULL; k++) {
+        if (strcmp(list[k], key) == 0)
             return 1;
     }
     return 0;
@@ -413,8 +409,10 @@ static json_t *replacement(const json_t *v, const api_fast_arrays *fa, int pack,
     return a;
 }
 
-/* in_u: v is the array under a "u" key; no_pack: v is inside a "submitted" object */
-static int restore(json_t *v, const api_fast_arrays *fa, int in_u, int no_pack)
+/* in_array: v is the value of one of places->array_keys; no_pack: v is under one of
+ * places->plain_keys */
+static int restore(json_t *v, const api_fast_arrays *fa, const api_fast_places *places,
+                   int in_array, int no_pack)
 {
     int err = 0;
 
@@ -422,28 +420,29 @@ static int restore(json_t *v, const api_fast_arrays *fa, int in_u, int no_pack)
         const char *key;
         json_t *x;
         json_object_foreach(v, key, x) {
-            int sub_no_pack = no_pack || strcmp(key, "submitted") == 0;
-            json_t *a = replacement(x, fa, !sub_no_pack && packable_key(key), &err);
+            int sub_no_pack = no_pack || listed(places->plain_keys, key);
+            json_t *a = replacement(x, fa, !sub_no_pack && listed(places->keys, key), &err);
             if (err)
                 return -1;
             if (a != NULL) {
                 /* replacing an existing key keeps its place in the order */
                 if (json_object_set_new(v, key, a) != 0)
                     return -1;
-            } else if (restore(x, fa, strcmp(key, "u") == 0, sub_no_pack) != 0) {
+            } else if (restore(x, fa, places, listed(places->array_keys, key), sub_no_pack) !=
+                       0) {
                 return -1;
             }
         }
     } else if (json_is_array(v)) {
         for (size_t i = 0; i < json_array_size(v); i++) {
             json_t *x = json_array_get(v, i);
-            json_t *a = replacement(x, fa, in_u && !no_pack, &err);
+            json_t *a = replacement(x, fa, in_array && !no_pack, &err);
             if (err)
                 return -1;
             if (a != NULL) {
                 if (json_array_set_new(v, i, a) != 0)
                     return -1;
-            } else if (restore(x, fa, 0, no_pack) != 0) {
+            } else if (restore(x, fa, places, 0, no_pack) != 0) {
                 return -1;
             }
         }
@@ -486,10 +485,10 @@ void api_fast_error_place(const api_fast_arrays *fa, const char *body, size_t le
     err->position = (int)pos;
 }
 
-int api_fast_restore(json_t *root, api_fast_arrays *fa)
+int api_fast_restore(json_t *root, api_fast_arrays *fa, const api_fast_places *places)
 {
     if (fa->count == 0)
         return 0;
-    assert(root != NULL);
-    return restore(root, fa, 0, 0);
+    assert(root != NULL && places != NULL);
+    return restore(root, fa, places, 0, 0);
 }

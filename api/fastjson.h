@@ -32,12 +32,20 @@ typedef struct api_fast_arrays {
  * of memory (fa then empty: the caller may go on with the plain body). */
 int api_fast_scan(const char *body, size_t len, api_fast_arrays *fa);
 
+/* Where api_fast_restore may leave an array packed: the caller names the places whose
+ * readers take a packed array as the array of its numbers; everywhere else it becomes a
+ * jansson array. Each list is NULL-terminated; a NULL list names nothing. */
+typedef struct api_fast_places {
+    const char *const *keys;        /* the value of one of these object keys */
+    const char *const *array_keys;  /* each element of the array that is the value of one */
+    const char *const *plain_keys;  /* nothing anywhere under one of these stays packed */
+} api_fast_places;
+
 /* Replaces the placeholders in root (parsed from fa->text): by packed arrays (see
- * api_fast_packed) where the value is one the readers of number arrays take as such (the
- * value of "signal", "t", "w", "num", "den" or "u", an element of the array under "u", not
- * inside "submitted"), elsewhere by jansson arrays of reals. Returns 0 or -1 when out of
- * memory. */
-int api_fast_restore(json_t *root, api_fast_arrays *fa);
+ * api_fast_packed) at the places *places names, elsewhere by jansson arrays of reals. root
+ * keeps its own references; fa still owns its arrays (api_fast_free). Returns 0, or -1 when
+ * out of memory (root is then partly restored: the caller drops it). */
+int api_fast_restore(json_t *root, api_fast_arrays *fa, const api_fast_places *places);
 
 /* Corrects err (from parsing fa->text) to the line, column and position in body[0..len)
  * that jansson would have reported for the body itself. */
@@ -56,8 +64,8 @@ int api_fast_packed(const json_t *v, size_t *n);
 double api_fast_packed_at(const json_t *v, size_t i);
 void api_fast_packed_copy(const json_t *v, double *out);
 
-/* 1 (default): api_prepare uses the fast path; 0: plain jansson. For tests that compare the
- * two; not to be changed while requests are being prepared. */
+/* 1 (default): api_fast_scan looks for arrays; 0: it finds none, so the caller's text goes
+ * to jansson as it is. For tests that compare the two; not to be changed while a scan runs. */
 extern int api_fast_json_enabled;
 
 #endif

@@ -10,6 +10,7 @@
 
 #include "api/api.h"
 #include "api/buf.h"
+#include "api/fastjson.h"
 #include "api/problem.h"
 #include "core/flight.h"
 #include "core/model.h"
@@ -173,6 +174,9 @@ void vc_index(char *out, const char *path, size_t i);
  * default (which it also stores into obj, so that the canonical form carries it). */
 double vc_number(json_t *obj, const char *key, double def);
 const char *vc_string(json_t *obj, const char *key, const char *def);
+/* Where api_prepare lets the fast path of api/fastjson.h leave arrays packed: exactly the
+ * values vc_numbers reads (json_in.c). */
+extern const api_fast_places api_request_packed_places;
 /* Reads an array of finite numbers at v (path) into a malloc'd array (*out, *n), at most
  * maxn entries (checked before allocating). Returns 0 or -1 (problem added). min_len >= 0. */
 int vc_numbers(vctx *c, json_t *v, const char *path, size_t min_len, size_t maxn,
@@ -200,7 +204,7 @@ int api_freq_grid(vctx *c, json_t *req, api_call *call);
  * t is required. start_zero: a given array must start at 0. */
 int api_time_grid(vctx *c, json_t *req, api_call *call, int auto_ok, int start_zero);
 
-/* ---- result writer (results.c) ---- */
+/* ---- result writer (results.c; CSV in results_csv.c) ---- */
 
 typedef struct res_col {
     char *name;
@@ -298,11 +302,5 @@ int api_run_batch(const api_call *call, const core_ctl *ctl, result *r);
 api_call *api_call_build(vctx *c, const api_analysis *an, json_t *req);
 /* Runs a call into a reply (used by batch and compare too). */
 int api_run_reply(const api_call *call, api_format fmt, const core_ctl *ctl, api_reply *reply);
-
-/* ---- canonical JSON (canon.c) ---- */
-
-/* Writes v as canonical JSON (keys sorted by bytes, numbers by api_fmt_double, no spaces).
- * Returns 0 or -1 (out of memory). */
-int api_canon_write(api_buf *b, const json_t *v);
 
 #endif

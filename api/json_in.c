@@ -180,6 +180,18 @@ const char *vc_string(json_t *obj, const char *key, const char *def)
     return def;
 }
 
+/* The values read with vc_numbers: "signal" (requests.c), "t" and "w" (grid.c), "num" and
+ * "den" (system.c), "u" as one array or one array per input (requests.c). Matrices, roots,
+ * x0 and a compare's "submitted" result are read as jansson arrays. */
+static const char *const packed_keys[] = {"signal", "t", "w", "num", "den", "u", NULL};
+static const char *const packed_array_keys[] = {"u", NULL};
+static const char *const unpacked_keys[] = {"submitted", NULL};
+const api_fast_places api_request_packed_places = {
+    .keys = packed_keys,
+    .array_keys = packed_array_keys,
+    .plain_keys = unpacked_keys,
+};
+
 int vc_numbers(vctx *c, json_t *v, const char *path, size_t min_len, size_t maxn,
                double **out, size_t *n)
 {

@@ -1,11 +1,11 @@
 /* The quick reader of api/quickjson.h.
  *
- * Why the tree is jansson's: with the flags api_prepare passes, jansson builds an object with
- * json_object and json_object_setn_new_nocheck in the order of the text (refusing a key seen
- * before), an array with json_array_append_new, every number (integers too) as json_real of
- * strtod's value (an error when strtod overflows), a string with json_stringn_nocheck of its
- * decoded bytes, and the true/false/null singletons. This reader makes the same calls in the
- * same order. It follows the RFC 8259 grammar, which is jansson's, and stops (declines) at
+ * Why the tree is jansson's: with the flags api/quickjson.h names, jansson builds an object
+ * with json_object and json_object_setn_new_nocheck in the order of the text (refusing a key
+ * seen before), an array with json_array_append_new, every number (integers too) as json_real
+ * of strtod's value (an error when strtod overflows), a string with json_stringn_nocheck of
+ * its decoded bytes, and the true/false/null singletons. This reader makes the same calls in
+ * the same order. It follows the RFC 8259 grammar, which is jansson's, and stops (declines) at
  * the first byte that is not the grammar's or not in its subset, so every text it accepts is
  * one jansson accepts, read the same way, and every text jansson refuses is declined. */
 #include "api/quickjson.h"
@@ -290,6 +290,8 @@ json_t *api_quick_load(const char *text, size_t len)
     reader r;
     json_t *root;
 
+    if (!api_quick_json_enabled)
+        return NULL;
     r.p = text;
     r.end = text + len;
     skip_ws(&r);

@@ -25,8 +25,8 @@
  * asks jansson. */
 json_t *api_quick_load(const char *text, size_t len);
 
-/* 1 (default): api_prepare tries api_quick_load first; 0: jansson only. For tests that
- * compare the two; not to be changed while requests are being prepared. */
+/* 1 (default): api_quick_load reads; 0: it declines every text, so the caller's jansson
+ * reads them all. For tests that compare the two; not to be changed while a load runs. */
 extern int api_quick_json_enabled;
 
 #endif

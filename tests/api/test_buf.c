@@ -346,6 +346,50 @@ START_TEST(test_json_random_bytes)
 }
 END_TEST
 
+/* RFC 4180 section 2: a field with a comma, a double quote or a line break is enclosed in
+ * double quotes (rule 6) and a quote inside it is doubled (rule 7); any other field is
+ * written as it is (rule 5 allows quotes around any field, the writer adds none). */
+START_TEST(test_csv_fields)
+{
+    static const char *const cases[][2] = {
+        {"", ""},
+        {"magnitude", "magnitude"},
+        {"y0/u0 dB", "y0/u0 dB"},
+        {"a,b", "\"a,b\""},
+        {"say \"hi\"", "\"say \"\"hi\"\"\""},
+        {"\"", "\"\"\"\""},
+        {"line\r\nbreak", "\"line\r\nbreak\""},
+        {"lf\nonly", "\"lf\nonly\""},
+        {"\",\"", "\"\"\",\"\"\""},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        api_buf b;
+        char *out;
+        size_t len = 0;
+        api_buf_init(&b, 0);
+        ck_assert_int_eq(api_buf_csv_field(&b, cases[i][0]), 0);
+        out = api_buf_take(&b, &len);
+        ck_assert_ptr_nonnull(out);
+        ck_assert_str_eq(out, cases[i][1]);
+        ck_assert_uint_eq(len, strlen(cases[i][1]));
+        free(out);
+    }
+}
+END_TEST
+
+/* A field that passes the cap fails the buffer like any other append. */
+START_TEST(test_csv_field_cap)
+{
+    api_buf b;
+    api_buf_init(&b, 6);
+    ck_assert_int_eq(api_buf_csv_field(&b, "a\"b"), 0); /* "a""b" is 6 bytes */
+    ck_assert_str_eq(b.data, "\"a\"\"b\"");
+    ck_assert_int_eq(api_buf_csv_field(&b, ","), -1);
+    ck_assert_int_eq(b.failed, 1);
+    ck_assert_ptr_null(api_buf_take(&b, NULL));
+}
+END_TEST
+
 static Suite *buf_suite(void)
 {
     Suite *s = suite_create("buf");
@@ -362,6 +406,8 @@ static Suite *buf_suite(void)
     tcase_add_test(tc, test_json_utf8_valid);
     tcase_add_test(tc, test_json_utf8_invalid);
     tcase_add_test(tc, test_json_random_bytes);
+    tcase_add_test(tc, test_csv_fields);
+    tcase_add_test(tc, test_csv_field_cap);
     suite_add_tcase(s, tc);
     return s;
 }

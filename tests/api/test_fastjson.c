@@ -11,6 +11,7 @@
 
 #include "api/api.h"
 #include "api/fastjson.h"
+#include "api/internal.h"
 #include "tests/fixture.h"
 
 /* "[0.5,1.5,...]" of n numbers k + 0.5 (k = 0 .. n-1) separated by sep, into a malloc'd
@@ -115,28 +116,99 @@ static void count_packed(const json_t *v, size_t *count)
     }
 }
 
-/* How many arrays of body api_fast_restore leaves packed (read by the getters from their
- * doubles rather than from a jansson array). */
-static size_t packed_in(const char *body)
+/* body read through the fast path with places: the restored tree (the caller drops it). */
+static json_t *restored(const char *body, const api_fast_places *places)
 {
     api_fast_arrays fa;
     json_error_t err;
     json_t *root;
-    size_t count = 0;
 
     ck_assert_int_eq(api_fast_scan(body, strlen(body), &fa), 0);
-    if (fa.text == NULL) {
-        api_fast_free(&fa);
-        return 0;
-    }
-    root = json_loadb(fa.text, fa.len, JSON_DECODE_ANY | JSON_DECODE_INT_AS_REAL, &err);
+    root = json_loadb(fa.text != NULL ? fa.text : body, fa.text != NULL ? fa.len : strlen(body),
+                      JSON_DECODE_ANY | JSON_DECODE_INT_AS_REAL, &err);
     ck_assert_ptr_nonnull(root);
-    ck_assert_int_eq(api_fast_restore(root, &fa), 0);
+    ck_assert_int_eq(api_fast_restore(root, &fa, places), 0);
+    api_fast_free(&fa);
+    return root;
+}
+
+/* How many arrays of body api_fast_restore leaves packed where api_prepare asks it to (read
+ * by the getters from their doubles rather than from a jansson array). */
+static size_t packed_in(const char *body)
+{
+    json_t *root = restored(body, &api_request_packed_places);
+    size_t count = 0;
+
     count_packed(root, &count);
     json_decref(root);
-    api_fast_free(&fa);
     return count;
 }
+
+/* 1 when v is the array [0.5, 1.5, ..., n - 0.5] (num_array's), packed or not. */
+static int is_num_array(const json_t *v, size_t n)
+{
+    size_t len = 0;
+
+    if (api_fast_packed(v, &len)) {
+        if (len != n)
+            return 0;
+        for (size_t k = 0; k < n; k++) {
+            if (api_fast_packed_at(v, k) != (double)k + 0.5)
+                return 0;
+        }
+        return 1;
+    }
+    if (!json_is_array(v) || json_array_size(v) != n)
+        return 0;
+    for (size_t k = 0; k < n; k++) {
+        const json_t *x = json_array_get(v, k);
+        if (!json_is_real(x) || json_real_value(x) != (double)k + 0.5)
+            return 0;
+    }
+    return 1;
+}
+
+/* api_fast_restore leaves packed exactly what its table names, whatever the keys: the value
+ * of a listed key, each element of the array under a listed array key, nothing under a plain
+ * key; every other array comes back as the jansson array of the same numbers. With no table
+ * entries nothing stays packed. */
+START_TEST(restore_follows_places)
+{
+    static const char *const keys[] = {"x", NULL};
+    static const char *const array_keys[] = {"rows", NULL};
+    static const char *const plain_keys[] = {"keep", NULL};
+    const api_fast_places places = {keys, array_keys, plain_keys};
+    const api_fast_places none = {NULL, NULL, NULL};
+    char *a = num_array(64, ",", -1, NULL);
+    char body[8192];
+    json_t *root;
+    size_t count = 0;
+
+    snprintf(body, sizeof body,
+             "{\"x\":%s,\"y\":%s,\"rows\":[%s,%s],\"keep\":{\"x\":%s},\"z\":[%s]}", a, a, a, a,
+             a, a);
+    root = restored(body, &places);
+    count_packed(root, &count);
+    ck_assert_uint_eq(count, 3);
+    ck_assert(api_fast_packed(json_object_get(root, "x"), NULL));
+    ck_assert(api_fast_packed(json_array_get(json_object_get(root, "rows"), 1), NULL));
+    ck_assert(!api_fast_packed(json_object_get(json_object_get(root, "keep"), "x"), NULL));
+    ck_assert(is_num_array(json_object_get(root, "x"), 64));
+    ck_assert(is_num_array(json_object_get(root, "y"), 64));
+    ck_assert(is_num_array(json_array_get(json_object_get(root, "rows"), 0), 64));
+    ck_assert(is_num_array(json_object_get(json_object_get(root, "keep"), "x"), 64));
+    ck_assert(is_num_array(json_array_get(json_object_get(root, "z"), 0), 64));
+    json_decref(root);
+
+    root = restored(body, &none);
+    count = 0;
+    count_packed(root, &count);
+    ck_assert_uint_eq(count, 0);
+    ck_assert(is_num_array(json_object_get(root, "x"), 64));
+    json_decref(root);
+    free(a);
+}
+END_TEST
 
 static size_t same_str(const char *analysis, const char *body)
 {
@@ -418,6 +490,7 @@ static Suite *fastjson_suite(void)
     tcase_add_test(tc, valid_requests);
     tcase_add_test(tc, invalid_requests);
     tcase_add_test(tc, packed_arrays);
+    tcase_add_test(tc, restore_follows_places);
     tcase_add_test(tc, json_test_suite_around_arrays);
     suite_add_tcase(s, tc);
     return s;

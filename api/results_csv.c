@@ -3,25 +3,8 @@
  * round-trip form; non-finite values and the rows past a shorter column's end are empty
  * cells. */
 #include <math.h>
-#include <string.h>
 
 #include "api/internal.h"
-
-/* A CSV field: quoted when it holds a comma, quote or line break. */
-static void csv_field(api_buf *b, const char *s)
-{
-    if (strpbrk(s, ",\"\r\n") == NULL) {
-        api_buf_puts(b, s);
-        return;
-    }
-    api_buf_append(b, "\"", 1);
-    for (const char *p = s; *p != '\0'; p++) {
-        if (*p == '"')
-            api_buf_append(b, "\"", 1);
-        api_buf_append(b, p, 1);
-    }
-    api_buf_append(b, "\"", 1);
-}
 
 int res_finish_csv(result *r, char **body, size_t *len)
 {
@@ -32,7 +15,7 @@ int res_finish_csv(result *r, char **body, size_t *len)
     for (size_t c = 0; c < r->ncols; c++) {
         if (c > 0)
             api_buf_append(&b, ",", 1);
-        csv_field(&b, r->cols[c].name);
+        api_buf_csv_field(&b, r->cols[c].name);
         if (r->cols[c].n > rows)
             rows = r->cols[c].n;
     }
