@@ -47,8 +47,10 @@ set_source_files_properties(${CMAKE_SOURCE_DIR}/core/polar.c PROPERTIES
 target_link_libraries(ltcore PUBLIC PkgConfig::LAPACKE PkgConfig::OPENBLAS ${FFTW3_THREADS_LIB}
                       PkgConfig::FFTW Threads::Threads m)
 
-# api/: the JSON contract.
-file(GLOB LTI_API_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/api/*.c)
+# api/: the JSON contract, and in api/text/ the number and JSON text machinery it is written
+# with (one library: the room is a folder, not a link boundary).
+file(GLOB LTI_API_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/api/*.c
+     ${CMAKE_SOURCE_DIR}/api/text/*.c)
 if(LTI_API_SOURCES)
   add_library(ltapi STATIC ${LTI_API_SOURCES})
   target_link_libraries(ltapi PUBLIC ltcore PkgConfig::JANSSON)
@@ -132,10 +134,13 @@ if(EXISTS ${CMAKE_SOURCE_DIR}/server/ltid_main.c)
   set_target_properties(ltid PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 endif()
 
-# Tests: every tests/<layer>/test_*.c is one check suite, registered with CTest.
+# Tests: every tests/<layer>/test_*.c and tests/<layer>/<room>/test_*.c (tests/api/text/
+# for api/text/) is one check suite, registered with CTest as <layer>_test_<module> with the
+# label <layer>: a suite keeps its name when its module moves into a room.
 enable_testing()
 foreach(layer core api server)
-  file(GLOB tests CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/${layer}/test_*.c)
+  file(GLOB tests CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/${layer}/test_*.c
+       ${CMAKE_SOURCE_DIR}/tests/${layer}/*/test_*.c)
   file(GLOB helpers CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/${layer}/util_*.c)
   if(layer STREQUAL "core")
     set(lib ltcore)
@@ -150,6 +155,9 @@ foreach(layer core api server)
   foreach(src ${tests})
     get_filename_component(name ${src} NAME_WE)
     set(target ${layer}_${name})
+    if(TARGET ${target})
+      message(FATAL_ERROR "two suites would be ${target}: ${src} and another test_${name}.c")
+    endif()
     add_executable(${target} ${src} ${helpers} ${CMAKE_SOURCE_DIR}/tests/fixture.c)
     target_link_libraries(${target} PRIVATE ${lib} PkgConfig::CHECK)
     set_target_properties(${target} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)

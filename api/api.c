@@ -5,10 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "api/canon.h"
-#include "api/fastjson.h"
 #include "api/internal.h"
-#include "api/quickjson.h"
 #include "api/sha256.h"
 
 extern const api_field api_fields_bode[], api_fields_step[], api_fields_lsim[],
@@ -247,14 +244,14 @@ int api_prepare(const char *analysis, const char *body, size_t len, const api_li
             goto out;
         }
     }
-    /* large numeric arrays are read here, jansson gets the rest (api/fastjson.h) */
+    /* large numeric arrays are read here, jansson gets the rest (api/text/fastjson.h) */
     if (api_fast_scan(body, len, &fast) != 0)
         goto internal;
     {
         const char *text = fast.text != NULL ? fast.text : body;
         size_t text_len = fast.text != NULL ? fast.len : len;
         /* the quick reader builds the same tree for the plain bodies it takes (see
-         * api/quickjson.h); jansson reads the rest and reports every error */
+         * api/text/quickjson.h); jansson reads the rest and reports every error */
         root = api_quick_load(text, text_len);
         if (root == NULL)
             root = json_loadb(text, text_len,

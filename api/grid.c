@@ -11,7 +11,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "api/fastjson.h"
 #include "api/internal.h"
 #include "core/freqresp.h"
 #include "core/timeresp.h"

@@ -9,9 +9,8 @@
 #include <stdint.h>
 
 #include "api/api.h"
-#include "api/buf.h"
-#include "api/fastjson.h"
 #include "api/problem.h"
+#include "api/text/text.h"
 #include "core/flight.h"
 #include "core/model.h"
 #include "core/psd.h"
@@ -174,7 +173,7 @@ void vc_index(char *out, const char *path, size_t i);
  * default (which it also stores into obj, so that the canonical form carries it). */
 double vc_number(json_t *obj, const char *key, double def);
 const char *vc_string(json_t *obj, const char *key, const char *def);
-/* Where api_prepare lets the fast path of api/fastjson.h leave arrays packed: exactly the
+/* Where api_prepare lets the fast path of api/text/fastjson.h leave arrays packed: exactly the
  * values vc_numbers reads (json_in.c). */
 extern const api_fast_places api_request_packed_places;
 /* Reads an array of finite numbers at v (path) into a malloc'd array (*out, *n), at most

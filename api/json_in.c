@@ -7,7 +7,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "api/fastjson.h"
 #include "api/internal.h"
 
 void vc_fail(vctx *c, const char *path, const char *fmt, ...)
@@ -202,7 +201,7 @@ int vc_numbers(vctx *c, json_t *v, const char *path, size_t min_len, size_t maxn
     *out = NULL;
     *n = 0;
     if (api_fast_packed(v, &len)) {
-        /* every element is a finite number already (api/fastjson.h) */
+        /* every element is a finite number already (api/text/fastjson.h) */
         if (len < min_len) {
             vc_fail(c, path, "must have at least %zu element%s", min_len,
                     min_len == 1 ? "" : "s");

@@ -7,7 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "api/buf.h"
+#include "api/text/text.h"
 
 #define MAX_LISTED 100
 

@@ -4,7 +4,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "api/fastjson.h"
 #include "api/internal.h"
 #include "core/measures.h"
 #include "core/noise.h"
@@ -246,7 +245,7 @@ static int parse_u(vctx *c, json_t *req, api_call *call)
 
     call->u_single = m == 1;
     if (api_fast_packed(u, NULL) || json_is_array(u)) {
-        /* a packed u (api/fastjson.h) is one flat array of numbers */
+        /* a packed u (api/text/fastjson.h) is one flat array of numbers */
         size_t len = json_array_size(u);
         int nested = 0;
         if (!api_fast_packed(u, &len) && len > 0) {

@@ -8,7 +8,6 @@
 #include <string.h>
 
 #include "api/internal.h"
-#include "api/numfmt.h"
 
 void res_init(result *r, int want_json, int want_csv, size_t max_bytes)
 {

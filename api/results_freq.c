@@ -7,7 +7,6 @@
 #include <string.h>
 
 #include "api/internal.h"
-#include "api/numfmt.h"
 #include "core/freqresp.h"
 #include "core/psd.h"
 

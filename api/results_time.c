@@ -6,7 +6,6 @@
 #include <stdlib.h>
 
 #include "api/internal.h"
-#include "api/numfmt.h"
 #include "core/freqresp.h"
 #include "core/measures.h"
 #include "core/noise.h"
@@ -18,7 +17,7 @@
 /* Reserves the JSON reply of `arrays` arrays of n numbers (each at most
  * API_FMT_DOUBLES_MAX(n) + 2 bytes with its brackets) and room for keys, names and
  * warnings, so that it is written into one allocation that never moves: a 10^6-sample
- * lsim reply is ~48 MB, and a moved buffer loses its huge pages (api/buf.c). Only a
+ * lsim reply is ~48 MB, and a moved buffer loses its huge pages (api/text/buf.c). Only a
  * reservation: past the cap nothing is reserved and the writer fails where it would. */
 static void reserve_reply(result *r, size_t arrays, size_t n)
 {

@@ -1,6 +1,7 @@
 /* Throwaway timing of api_fmt_double and api_fmt_doubles (an array, as api_buf_doubles
  * writes it) against snprintf("%.17g"), not part of the build:
- *   cc -std=c11 -O2 -I. -D_DEFAULT_SOURCE bench/numfmt_bench.c api/numfmt.c -o numfmt_bench -lm
+ *   cc -std=c11 -O2 -I. -D_DEFAULT_SOURCE bench/numfmt_bench.c api/text/numfmt.c \
+ *      -o numfmt_bench -lm
  *   ./numfmt_bench
  * Prints ns per number (best of 5 passes over 10^6 doubles) for: uniform bit patterns;
  * "everyday" sizes (uniform mantissa, 10^-12 .. 10^12); what the service prints most: the
@@ -17,7 +18,7 @@
 #include <string.h>
 #include <time.h>
 
-#include "api/numfmt.h"
+#include "api/text/numfmt.h"
 
 #define N 1000000
 

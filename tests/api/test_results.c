@@ -7,7 +7,7 @@
 #include <string.h>
 
 #include "api/api.h"
-#include "api/buf.h"
+#include "api/text/buf.h"
 #include "tests/fixture.h"
 #include "util_api.h"
 

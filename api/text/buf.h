@@ -2,8 +2,8 @@
  * or growing past the cap) the buffer frees its memory and stays failed: later appends fail
  * too, so a writer can append freely and check once at the end. api_buf_take hands the bytes
  * out. */
-#ifndef LTI_API_BUF_H
-#define LTI_API_BUF_H
+#ifndef LTI_API_TEXT_BUF_H
+#define LTI_API_TEXT_BUF_H
 
 #include <stdarg.h>
 #include <stddef.h>

@@ -1,13 +1,13 @@
-/* The canonical JSON writer of api/canon.h: numbers as api_fmt_double writes them (so 1,
+/* The canonical JSON writer of api/text/canon.h: numbers as api_fmt_double writes them (so 1,
  * 1.0 and 1e0 are one spelling), keys sorted by their bytes, no whitespace. api/api.c makes
  * cache keys from the canonical text of a request, so two requests that mean the same get
  * the same key. */
-#include "api/canon.h"
+#include "api/text/canon.h"
 
 #include <stdlib.h>
 #include <string.h>
 
-#include "api/fastjson.h"
+#include "api/text/fastjson.h"
 
 typedef struct key_ref {
     const char *key;

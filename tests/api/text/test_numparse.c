@@ -13,9 +13,9 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "api/numfmt.h"
-#include "api/numparse.h"
-#include "util_api.h"
+#include "api/text/numfmt.h"
+#include "api/text/numparse.h"
+#include "tests/api/util_api.h"
 
 static uint64_t rng_state = 0x9e3779b97f4a7c15u;
 

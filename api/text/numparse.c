@@ -5,23 +5,24 @@
  * 2. Eisel-Lemire (Lemire, "Number parsing at a gigabyte per second", 2021), written from the
  *    paper's argument: for a mantissa of at most 19 digits, w 10^q = w 5^q 2^q. With w shifted
  *    to 64 significant bits and t(q), the truncated 128-bit significand of 5^q
- *    (api/gen_numparse_pow5.py), the top 64 bits of the 192-bit product w t(q) hold the 53-bit
- *    significand, a rounding bit and 9 or 10 more bits. Truncating t(q) makes the computed
- *    product at most w units (of its last 64-bit word) below the true one, so it can only be
- *    wrong when a carry could ripple into the kept bits (the bits below the rounding bit all
- *    ones), or at an apparent exact tie that could really lie above. Both cases are detected
- *    and handed to tier 3; so are results outside the normal range (subnormals, overflow).
+ *    (api/text/gen_numparse_pow5.py), the top 64 bits of the 192-bit product w t(q) hold the
+ *    53-bit significand, a rounding bit and 9 or 10 more bits. Truncating t(q) makes the
+ *    computed product at most w units (of its last 64-bit word) below the true one, so it can
+ *    only be wrong when a carry could ripple into the kept bits (the bits below the rounding
+ *    bit all ones), or at an apparent exact tie that could really lie above. Both cases are
+ *    detected and handed to tier 3; so are results outside the normal range (subnormals,
+ *    overflow).
  * 3. strtod on a copy of the text (glibc's is exact, slow).
  *
  * Mantissas of more than 19 significant digits go straight to tier 3. */
-#include "api/numparse.h"
+#include "api/text/numparse.h"
 
 #include <locale.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "api/numparse_pow5.inc"
+#include "api/text/numparse_pow5.inc"
 
 __extension__ typedef unsigned __int128 u128;
 

@@ -7,8 +7,8 @@
  * as strtod does), but only for documents inside a plain subset of JSON; for anything else it
  * declines, and the caller hands the text to jansson, which then also reports any error with
  * its own message, line and column. */
-#ifndef LTI_API_QUICKJSON_H
-#define LTI_API_QUICKJSON_H
+#ifndef LTI_API_TEXT_QUICKJSON_H
+#define LTI_API_TEXT_QUICKJSON_H
 
 #include <jansson.h>
 #include <stddef.h>

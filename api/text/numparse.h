@@ -1,7 +1,7 @@
-/* Correctly rounded decimal -> double for JSON numbers (the reverse of api/numfmt.h), fast
+/* Correctly rounded decimal -> double for JSON numbers (the reverse of api/text/numfmt.h), fast
  * enough for requests with millions of numbers. */
-#ifndef LTI_API_NUMPARSE_H
-#define LTI_API_NUMPARSE_H
+#ifndef LTI_API_TEXT_NUMPARSE_H
+#define LTI_API_TEXT_NUMPARSE_H
 
 #include <stddef.h>
 

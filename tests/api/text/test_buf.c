@@ -1,5 +1,5 @@
 /* api_buf: contents and lengths after appends, the hard cap and the failed state (the
- * contract of api/buf.h), and JSON string escaping checked against RFC 8259 section 7 and
+ * contract of api/text/buf.h), and JSON string escaping checked against RFC 8259 section 7 and
  * the Unicode Standard's U+FFFD substitution of maximal subparts (section 3.9, table 3-8),
  * with jansson as an independent JSON and UTF-8 parser. */
 #include <check.h>
@@ -9,8 +9,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "api/buf.h"
-#include "api/numfmt.h"
+#include "api/text/buf.h"
+#include "api/text/numfmt.h"
 
 /* Appending pieces gives their concatenation; len counts the bytes, data is terminated. */
 START_TEST(test_append_and_take)
@@ -50,7 +50,7 @@ START_TEST(test_take_empty)
     ck_assert_str_eq(s, "");
     ck_assert_uint_eq(len, 0);
     free(s);
-    /* Nothing appended but the buffer allocated: still "" (api/buf.h: data NUL-terminated
+    /* Nothing appended but the buffer allocated: still "" (api/text/buf.h: data NUL-terminated
      * when non-NULL). */
     api_buf_init(&b, 10);
     ck_assert_int_eq(api_buf_append(&b, NULL, 0), 0);
@@ -137,8 +137,8 @@ START_TEST(test_cap_and_failed_state)
 }
 END_TEST
 
-/* Doubles in the JavaScript layout (api/numfmt.h, ECMA-262 Number::toString), non-finite as
- * null; a stride of 2 takes every other element. */
+/* Doubles in the JavaScript layout (api/text/numfmt.h, ECMA-262 Number::toString),
+ * non-finite as null; a stride of 2 takes every other element. */
 START_TEST(test_doubles)
 {
     const double x[] = {1.0, 9.0, 0.5, 9.0, NAN, 9.0, 1e21, 9.0, -0.0, 9.0, 0.1, 9.0};
@@ -217,7 +217,7 @@ START_TEST(test_doubles_near_cap)
 }
 END_TEST
 
-/* api_buf_reserve (api/buf.h): after reserving n bytes, appending n bytes leaves the data
+/* api_buf_reserve (api/text/buf.h): after reserving n bytes, appending n bytes leaves the data
  * where it was; a reservation past the cap does nothing (and the appends up to the cap
  * still work); on a failed buffer it fails. */
 START_TEST(test_reserve)

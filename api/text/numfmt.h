@@ -2,8 +2,8 @@
  * writes them (JSON.stringify): the fewest significant digits that parse back to the same
  * double, plain notation for 1e-6 <= |x| < 1e21 ("100", "0.001", "123.456"), exponent form
  * otherwise ("1e-7", "1.5e+300"); "-0" for negative zero. */
-#ifndef LTI_API_NUMFMT_H
-#define LTI_API_NUMFMT_H
+#ifndef LTI_API_TEXT_NUMFMT_H
+#define LTI_API_TEXT_NUMFMT_H
 
 #include <stddef.h>
 

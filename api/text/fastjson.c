@@ -1,4 +1,4 @@
-/* The large-numeric-array fast path of api/fastjson.h.
+/* The large-numeric-array fast path of api/text/fastjson.h.
  *
  * Why the substitution cannot change what jansson reports: a placeholder replaces an array
  * only where the scan has seen a container open and, before the "[", a ":" in an object, a
@@ -7,14 +7,14 @@
  * at the first fault, before the array, with a token that ends before it. The array itself
  * is valid (only numbers checked against the JSON grammar, none overflowing), and the
  * placeholder keeps every byte offset and newline, hence every line and column after it. */
-#include "api/fastjson.h"
+#include "api/text/fastjson.h"
 
 #include <assert.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "api/numparse.h"
+#include "api/text/numparse.h"
 
 int api_fast_json_enabled = 1;
 

@@ -1,20 +1,21 @@
-/* The quick reader of api/quickjson.h.
+/* The quick reader of api/text/quickjson.h.
  *
- * Why the tree is jansson's: with the flags api/quickjson.h names, jansson builds an object
- * with json_object and json_object_setn_new_nocheck in the order of the text (refusing a key
- * seen before), an array with json_array_append_new, every number (integers too) as json_real
- * of strtod's value (an error when strtod overflows), a string with json_stringn_nocheck of
- * its decoded bytes, and the true/false/null singletons. This reader makes the same calls in
- * the same order. It follows the RFC 8259 grammar, which is jansson's, and stops (declines) at
- * the first byte that is not the grammar's or not in its subset, so every text it accepts is
- * one jansson accepts, read the same way, and every text jansson refuses is declined. */
-#include "api/quickjson.h"
+ * Why the tree is jansson's: with the flags api/text/quickjson.h names, jansson builds an
+ * object with json_object and json_object_setn_new_nocheck in the order of the text (refusing
+ * a key seen before), an array with json_array_append_new, every number (integers too) as
+ * json_real of strtod's value (an error when strtod overflows), a string with
+ * json_stringn_nocheck of its decoded bytes, and the true/false/null singletons. This reader
+ * makes the same calls in the same order. It follows the RFC 8259 grammar, which is
+ * jansson's, and stops (declines) at the first byte that is not the grammar's or not in its
+ * subset, so every text it accepts is one jansson accepts, read the same way, and every text
+ * jansson refuses is declined. */
+#include "api/text/quickjson.h"
 
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "api/numparse.h"
+#include "api/text/numparse.h"
 
 int api_quick_json_enabled = 1;
 

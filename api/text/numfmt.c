@@ -9,7 +9,7 @@
  * R, and of those we take the one closest to v (ties to an even last digit).
  *
  * All of this is decided on 4 v 10^-k and its bounds, scaled to integers. They are computed
- * with a 128-bit approximation g >= 10^-k 2^-e (api/gen_numfmt_pow10.py) and "rounded to
+ * with a 128-bit approximation g >= 10^-k 2^-e (api/text/gen_numfmt_pow10.py) and "rounded to
  * odd": floor(x) when x is an integer, floor(x) | 1 otherwise. An odd stand-in compares with
  * even integers exactly as x does, and all comparisons below are against even integers. The
  * approximation error is below 2^-69, so the fraction tells floor(x) and integrality except
@@ -63,7 +63,7 @@
  * values, near-integer products) and the chunks that follow a chunk with many of them are
  * written by the scalar code. A 600-number Bode reply takes ~11 ns a number instead of
  * ~14 (bench/numfmt_bench.c). */
-#include "api/numfmt.h"
+#include "api/text/numfmt.h"
 
 #include <assert.h>
 #include <math.h>
@@ -78,7 +78,7 @@
 #define NUMFMT_SSE2 1
 #endif
 
-#include "api/numfmt_pow10.inc"
+#include "api/text/numfmt_pow10.inc"
 
 __extension__ typedef unsigned __int128 u128;
 

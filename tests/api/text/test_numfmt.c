@@ -7,10 +7,10 @@
  * The layout rules come from ECMA-262 Number::toString, and a fixture of CPython repr
  * strings (tests/fixtures/gen/gen_numfmt.py) gives a second, independent implementation of
  * the same digits. The oracle below builds the whole expected string from the C library's
- * digits and the ECMA-262 layout steps, written separately from api/numfmt.c, and is
+ * digits and the ECMA-262 layout steps, written separately from api/text/numfmt.c, and is
  * compared byte for byte over random bit patterns and over the values the service prints
  * most (Bode magnitudes, dB and phases, lsim noise and responses, time grids, integers,
- * short decimals), which take numfmt.c's shortcuts. api/numfmt.c is also compiled here a
+ * short decimals), which take numfmt.c's shortcuts. api/text/numfmt.c is also compiled here a
  * second time with its portable digit code (the one used without SSE2) and compared with
  * the library's. */
 #include <check.h>
@@ -23,19 +23,19 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* api/numfmt.c again, with the portable digit code (used where SSE2 is missing), under
+/* api/text/numfmt.c again, with the portable digit code (used where SSE2 is missing), under
  * other names; the library's own functions are declared after it. */
 #define LTI_NUMFMT_PORTABLE 1
 #define api_fmt_double portable_fmt_double
 #define api_fmt_doubles portable_fmt_doubles
-#include "api/numfmt.c"
+#include "api/text/numfmt.c"
 #undef api_fmt_double
 #undef api_fmt_doubles
 size_t api_fmt_double(double x, char *out);
 size_t api_fmt_doubles(const double *x, size_t n, size_t stride, char *out);
 
 #include "tests/fixture.h"
-#include "util_api.h"
+#include "tests/api/util_api.h"
 
 
 typedef struct decimal {

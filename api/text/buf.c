@@ -1,6 +1,6 @@
-/* The growable, capped byte buffer of api/buf.h. Invariant: either data is NULL and len and
- * cap are 0, or len < cap, data[len] is NUL and len <= max. */
-#include "api/buf.h"
+/* The growable, capped byte buffer of api/text/buf.h. Invariant: either data is NULL and len
+ * and cap are 0, or len < cap, data[len] is NUL and len <= max. */
+#include "api/text/buf.h"
 
 #include <assert.h>
 #include <stdint.h>
@@ -8,7 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "api/numfmt.h"
+#include "api/text/numfmt.h"
 
 #ifdef __linux__
 #include <sys/mman.h>

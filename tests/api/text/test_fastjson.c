@@ -1,4 +1,4 @@
-/* The large-numeric-array fast path of api_prepare (api/fastjson.h) changes nothing that a
+/* The large-numeric-array fast path of api_prepare (api/text/fastjson.h) changes nothing that a
  * client sees. The reference is api_prepare with the fast path switched off (plain jansson,
  * the behaviour before the fast path): for every body here both must give the same status
  * and byte-identical problem replies (messages, JSON Pointer paths, line and column of
@@ -10,7 +10,7 @@
 #include <string.h>
 
 #include "api/api.h"
-#include "api/fastjson.h"
+#include "api/text/fastjson.h"
 #include "api/internal.h"
 #include "tests/fixture.h"
 

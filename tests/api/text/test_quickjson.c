@@ -1,6 +1,6 @@
-/* The quick reader (api/quickjson.h) against jansson, the reference it must equal: for every
- * text it accepts, json_loadb with api_prepare's flags must accept it too and give the same
- * tree (types, key order, string bytes, the bits of every number). The texts: the
+/* The quick reader (api/text/quickjson.h) against jansson, the reference it must equal: for
+ * every text it accepts, json_loadb with api_prepare's flags must accept it too and give the
+ * same tree (types, key order, string bytes, the bits of every number). The texts: the
  * JSONTestSuite corpus (Seriot's y_/n_/i_ parsing cases), pseudo-random documents inside and
  * outside the subset, each also with single-byte mutations, and hand-written edge cases whose
  * expected acceptance is stated with them. Acceptance is counted, so that the comparison is
@@ -13,7 +13,7 @@
 #include <string.h>
 
 #include "api/api.h"
-#include "api/quickjson.h"
+#include "api/text/quickjson.h"
 #include "tests/fixture.h"
 
 #define FLAGS (JSON_REJECT_DUPLICATES | JSON_DECODE_ANY | JSON_ALLOW_NUL | JSON_DECODE_INT_AS_REAL)
@@ -87,7 +87,7 @@ static int check_str(const char *text)
 }
 
 /* Hand-written cases: what each must give is stated beside it (RFC 8259 grammar for
- * validity; the subset of api/quickjson.h for acceptance). */
+ * validity; the subset of api/text/quickjson.h for acceptance). */
 START_TEST(edge_cases)
 {
     /* inside the subset, valid: accepted */
@@ -115,7 +115,7 @@ START_TEST(edge_cases)
     ck_assert_ptr_nonnull(z);
     ck_assert(signbit(json_real_value(z)));
     json_decref(z);
-    /* the placeholder escape of api/fastjson.c decodes to the byte 1 */
+    /* the placeholder escape of api/text/fastjson.c decodes to the byte 1 */
     json_t *m = api_quick_load("\"\\u00017\"", 9);
     ck_assert_ptr_nonnull(m);
     ck_assert_uint_eq(json_string_length(m), 2);

@@ -9,8 +9,8 @@
  * into the tree as jansson would have built them, and api_fast_error_place maps the place of
  * a jansson error back to the body, so that messages, lines and columns are unchanged. Anything unusual (an array with any other value, a number that overflows,
  * a body that contains the placeholder's escape) leaves the text to jansson. */
-#ifndef LTI_API_FASTJSON_H
-#define LTI_API_FASTJSON_H
+#ifndef LTI_API_TEXT_FASTJSON_H
+#define LTI_API_TEXT_FASTJSON_H
 
 #include <jansson.h>
 #include <stddef.h>
