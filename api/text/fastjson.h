@@ -29,7 +29,9 @@ typedef struct api_fast_arrays {
 } api_fast_arrays;
 
 /* Scans body[0..len) as described above into *fa (zeroed first). Returns 0, or -1 when out
- * of memory (fa then empty: the caller may go on with the plain body). */
+ * of memory (fa then empty: the caller may go on with the plain body). fa->text == NULL:
+ * nothing was replaced. Whatever fa holds is fa's, freed by api_fast_free; body stays the
+ * caller's and is not kept. */
 int api_fast_scan(const char *body, size_t len, api_fast_arrays *fa);
 
 /* Where api_fast_restore may leave an array packed: the caller names the places whose
@@ -42,24 +44,25 @@ typedef struct api_fast_places {
 } api_fast_places;
 
 /* Replaces the placeholders in root (parsed from fa->text): by packed arrays (see
- * api_fast_packed) at the places *places names, elsewhere by jansson arrays of reals. root
- * keeps its own references; fa still owns its arrays (api_fast_free). Returns 0, or -1 when
+ * api_fast_packed) at the places *places names, elsewhere by jansson arrays of reals. The
+ * replacements are copies that root owns; fa keeps its arrays (api_fast_free). Returns 0, or -1 when
  * out of memory (root is then partly restored: the caller drops it). */
 int api_fast_restore(json_t *root, api_fast_arrays *fa, const api_fast_places *places);
 
 /* Corrects err (from parsing fa->text) to the line, column and position in body[0..len)
- * that jansson would have reported for the body itself. */
+ * that jansson would have reported for the body itself. Cannot fail. */
 void api_fast_error_place(const api_fast_arrays *fa, const char *body, size_t len,
                           json_error_t *err);
 
+/* Frees what fa holds and zeroes it (a zeroed fa may be freed again). Cannot fail. */
 void api_fast_free(api_fast_arrays *fa);
 
 /* Packed arrays: a JSON array of numbers the fast path left as its doubles (a jansson string
- * no parsed text can produce). Whatever meets a request value must treat one as the array of
- * its numbers (type, size, elements, canonical text).
+ * no parsed text can produce). Whatever reads a tree restored here must treat one as the
+ * array of its numbers (type, size, elements, canonical text).
  * api_fast_packed: 1 when v is one (then *n, if n is not NULL, its length), else 0.
  * api_fast_packed_at: its element i (< length). api_fast_packed_copy: all its elements into
- * out (room for its length). */
+ * out (room for its length). None can fail; v is only read, and stays the caller's. */
 int api_fast_packed(const json_t *v, size_t *n);
 double api_fast_packed_at(const json_t *v, size_t i);
 void api_fast_packed_copy(const json_t *v, double *out);

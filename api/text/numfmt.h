@@ -16,7 +16,7 @@
 
 /* Writes x into out (at least API_FMT_DOUBLE_MAX bytes, any of which it may write; those
  * past the NUL are unspecified), NUL-terminated, and returns the length. A non-finite x
- * writes "null" (the JSON form the contract uses) and returns 4. */
+ * writes "null" (JSON has no literal for it) and returns 4. Cannot fail. */
 size_t api_fmt_double(double x, char *out);
 
 /* Writes x[0], x[stride], ..., x[(n - 1) stride] (stride >= 1) as api_fmt_double does,
