@@ -30,6 +30,8 @@ pkg_check_modules(FFTW REQUIRED IMPORTED_TARGET fftw3)
 pkg_check_modules(LAPACKE REQUIRED IMPORTED_TARGET lapacke)
 pkg_check_modules(OPENBLAS REQUIRED IMPORTED_TARGET openblas)
 pkg_check_modules(ZLIB REQUIRED IMPORTED_TARGET zlib)
+# OpenSSL's libcrypto: SHA-256 of cache keys (api/sha256.c).
+pkg_check_modules(LIBCRYPTO REQUIRED IMPORTED_TARGET libcrypto)
 pkg_check_modules(CHECK REQUIRED IMPORTED_TARGET check)
 find_package(Threads REQUIRED)
 # fftw_make_planner_thread_safe (core/welch.c) lives in libfftw3_threads, which has no .pc file.
@@ -54,6 +56,8 @@ file(GLOB LTI_API_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/api/*.c
 if(LTI_API_SOURCES)
   add_library(ltapi STATIC ${LTI_API_SOURCES})
   target_link_libraries(ltapi PUBLIC ltcore PkgConfig::JANSSON)
+  # no OpenSSL header reaches api's users (api/sha256.h); the link still carries it along
+  target_link_libraries(ltapi PRIVATE PkgConfig::LIBCRYPTO)
   target_compile_definitions(ltapi PUBLIC LTI_VERSION="${PROJECT_VERSION}")
 endif()
 

@@ -380,12 +380,16 @@ int api_call_key(const api_call *ccall, api_format fmt, char hex[65])
     if (!call->key_done[slot]) {
         canon_compute(call);
         if (call->canon_state == 1) {
-            api_sha256_init(&ctx);
+            api_sha256_init(&ctx); /* a failure shows in final's result */
             api_sha256_update(&ctx, API_ENGINE_VERSION, strlen(API_ENGINE_VERSION) + 1);
             api_sha256_update(&ctx, call->an->name, strlen(call->an->name) + 1);
             api_sha256_update(&ctx, f, strlen(f) + 1);
             api_sha256_update(&ctx, call->canonical, call->canonical_len);
-            api_sha256_final(&ctx, digest);
+            if (api_sha256_final(&ctx, digest) != 0) {
+                /* out of memory in libcrypto: no key; the canonical text is kept */
+                rc = -1;
+                goto out;
+            }
             for (int i = 0; i < 32; i++) {
                 call->key_hex[slot][2 * i] = digits[digest[i] >> 4];
                 call->key_hex[slot][2 * i + 1] = digits[digest[i] & 15];
@@ -398,6 +402,7 @@ int api_call_key(const api_call *ccall, api_format fmt, char hex[65])
             rc = -1;
         }
     }
+out:
     if (rc == 0)
         memcpy(hex, call->key_hex[slot], 65);
     else

@@ -19,7 +19,8 @@
  * build in build-rel:
  *   cc -std=c11 -O2 -I . -o /tmp/bode_small_bench bench/bode_small_bench.c \
  *      build-rel/libltapi.a build-rel/libltcore.a \
- *      $(pkg-config --libs jansson lapacke openblas fftw3) -lfftw3_threads -lpthread -lm */
+ *      $(pkg-config --libs jansson libcrypto lapacke openblas fftw3) -lfftw3_threads \
+ *      -lpthread -lm */
 #define _POSIX_C_SOURCE 200809L
 #include <stdio.h>
 #include <stdlib.h>

@@ -1,24 +1,14 @@
 /* SHA-256 against the FIPS 180-4 example vectors (NIST CSRC "Examples with intermediate
- * values", SHA256.pdf and SHA2_Additional.pdf), each run once per compression function (the
- * portable C one and, where the CPU has them, the SHA extensions), and the two compared on
- * long pseudo-random inputs. */
+ * values", SHA256.pdf and SHA2_Additional.pdf) and the published tables, through both the
+ * one-shot and the incremental interface of api/sha256.h; the incremental one fed in pieces
+ * of every size agrees with the one-shot one on long pseudo-random inputs; a failed digest
+ * says so and gives a value no other digest gives. */
 #include <check.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "api/sha256.h"
-
-/* _i of a loop test: 0 runs the portable compression, 1 the SHA-NI one (skipped, passing,
- * where the CPU lacks it). Returns 0 when this iteration is to be skipped. */
-static int use_impl(int i)
-{
-    int impl = i == 0 ? API_SHA256_PORTABLE : API_SHA256_SHANI;
-    if (api_sha256_select(impl) != 0)
-        return 0;
-    ck_assert_int_eq(api_sha256_impl(), impl);
-    return 1;
-}
 
 static void hex_of(const uint8_t d[32], char hex[65])
 {
@@ -33,10 +23,8 @@ static void hex_of(const uint8_t d[32], char hex[65])
 /* NIST one-block example: SHA-256("abc"). */
 START_TEST(test_abc)
 {
-    if (!use_impl(_i))
-        return;
     char hex[65];
-    api_sha256_hex("abc", 3, hex);
+    ck_assert_int_eq(api_sha256_hex("abc", 3, hex), 0);
     ck_assert_str_eq(hex, "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
 }
 END_TEST
@@ -45,12 +33,10 @@ END_TEST
  * second block). */
 START_TEST(test_448_bits)
 {
-    if (!use_impl(_i))
-        return;
     const char *m = "abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq";
     char hex[65];
     ck_assert_uint_eq(strlen(m), 56);
-    api_sha256_hex(m, strlen(m), hex);
+    ck_assert_int_eq(api_sha256_hex(m, strlen(m), hex), 0);
     ck_assert_str_eq(hex, "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
 }
 END_TEST
@@ -59,8 +45,6 @@ END_TEST
  * interface so that the block buffering is exercised. */
 START_TEST(test_million_a)
 {
-    if (!use_impl(_i))
-        return;
     static char chunk[1000];
     const size_t pieces[] = {1, 63, 64, 65, 127, 999, 1000, 7};
     api_sha256 ctx;
@@ -68,7 +52,7 @@ START_TEST(test_million_a)
     char hex[65];
     size_t left = 1000000, k = 0;
     memset(chunk, 'a', sizeof chunk);
-    api_sha256_init(&ctx);
+    ck_assert_int_eq(api_sha256_init(&ctx), 0);
     while (left > 0) {
         size_t n = pieces[k++ % (sizeof pieces / sizeof pieces[0])];
         if (n > left)
@@ -76,7 +60,7 @@ START_TEST(test_million_a)
         api_sha256_update(&ctx, chunk, n);
         left -= n;
     }
-    api_sha256_final(&ctx, d);
+    ck_assert_int_eq(api_sha256_final(&ctx, d), 0);
     hex_of(d, hex);
     ck_assert_str_eq(hex, "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
 }
@@ -86,10 +70,8 @@ END_TEST
  * coreutils sha256sum of an empty file). */
 START_TEST(test_empty)
 {
-    if (!use_impl(_i))
-        return;
     char hex[65];
-    api_sha256_hex("", 0, hex);
+    ck_assert_int_eq(api_sha256_hex("", 0, hex), 0);
     ck_assert_str_eq(hex, "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
 }
 END_TEST
@@ -100,21 +82,19 @@ END_TEST
  * prints. Fed one byte at a time; the one-shot path must agree. */
 START_TEST(test_896_bits_bytewise)
 {
-    if (!use_impl(_i))
-        return;
     const char *m = "abcdefghbcdefghicdefghijdefghijkefghijklfghijklmghijklmn"
                     "hijklmnoijklmnopjklmnopqklmnopqrlmnopqrsmnopqrstnopqrstu";
     api_sha256 ctx;
     uint8_t d[32];
     char hex[65], one[65];
     ck_assert_uint_eq(strlen(m), 112);
-    api_sha256_init(&ctx);
+    ck_assert_int_eq(api_sha256_init(&ctx), 0);
     for (size_t i = 0; m[i] != '\0'; i++)
         api_sha256_update(&ctx, m + i, 1);
-    api_sha256_final(&ctx, d);
+    ck_assert_int_eq(api_sha256_final(&ctx, d), 0);
     hex_of(d, hex);
     ck_assert_str_eq(hex, "cf5b16a778af8380036ce59e7b0492370b249b11e8f07a51afac45037afee9d1");
-    api_sha256_hex(m, strlen(m), one);
+    ck_assert_int_eq(api_sha256_hex(m, strlen(m), one), 0);
     ck_assert_str_eq(one, hex);
 }
 END_TEST
@@ -130,14 +110,13 @@ static uint64_t next_random(uint64_t *state)
     return x;
 }
 
-/* The digest of data by implementation impl, fed in pseudo-random pieces (1..300 bytes, so
- * that both the buffered and the many-block paths of update run). */
-static void digest_by(int impl, const uint8_t *data, size_t len, uint64_t seed, uint8_t d[32])
+/* The digest of data fed in pseudo-random pieces of 1..300 bytes (so that updates start and
+ * end anywhere in a 64-byte block, and some span several blocks). */
+static void digest_in_pieces(const uint8_t *data, size_t len, uint64_t seed, uint8_t d[32])
 {
     api_sha256 ctx;
     size_t at = 0;
-    ck_assert_int_eq(api_sha256_select(impl), 0);
-    api_sha256_init(&ctx);
+    ck_assert_int_eq(api_sha256_init(&ctx), 0);
     while (at < len) {
         size_t n = 1 + (size_t)(next_random(&seed) % 300);
         if (n > len - at)
@@ -145,13 +124,13 @@ static void digest_by(int impl, const uint8_t *data, size_t len, uint64_t seed, 
         api_sha256_update(&ctx, data + at, n);
         at += n;
     }
-    api_sha256_final(&ctx, d);
+    ck_assert_int_eq(api_sha256_final(&ctx, d), 0);
 }
 
-/* Long pseudo-random messages (every length 0..200 bytes, then 60 lengths up to 1 MB): the
- * SHA-NI digest equals the portable one, which the NIST vectors above pin down; the one-shot
- * digest by SHA-NI equals the piecewise one. */
-START_TEST(test_shani_matches_portable)
+/* Every length 0..200 bytes, then 60 lengths up to 1 MB, from unaligned starts: the
+ * piecewise digest equals the one-shot one (the NIST vectors above pin the function down;
+ * this pins the wrapper's handling of pieces). */
+START_TEST(test_pieces_match_one_shot)
 {
     const size_t maxlen = 1 << 20;
     uint8_t *data = malloc(maxlen);
@@ -159,36 +138,41 @@ START_TEST(test_shani_matches_portable)
     ck_assert_ptr_nonnull(data);
     for (size_t i = 0; i < maxlen; i++)
         data[i] = (uint8_t)(next_random(&state) >> 56);
-    if (api_sha256_select(API_SHA256_SHANI) != 0) {
-        free(data);
-        return; /* nothing to compare on this CPU */
-    }
     for (size_t k = 0; k < 261; k++) {
         size_t len = k <= 200 ? k : (size_t)(next_random(&state) % maxlen);
-        size_t off = (size_t)(next_random(&state) % 64); /* unaligned starts too */
-        uint8_t dp[32], ds[32];
+        size_t off = (size_t)(next_random(&state) % 64);
+        uint8_t d[32];
         char hs[65], hone[65];
         if (len > maxlen - off)
             len = maxlen - off;
-        digest_by(API_SHA256_PORTABLE, data + off, len, state, dp);
-        digest_by(API_SHA256_SHANI, data + off, len, state, ds);
-        ck_assert_mem_eq(dp, ds, 32);
-        hex_of(ds, hs);
-        api_sha256_hex(data + off, len, hone);
+        digest_in_pieces(data + off, len, state, d);
+        hex_of(d, hs);
+        ck_assert_int_eq(api_sha256_hex(data + off, len, hone), 0);
         ck_assert_str_eq(hone, hs);
     }
-    api_sha256_select(API_SHA256_AUTO);
     free(data);
 }
 END_TEST
 
-/* The selector refuses an unknown implementation and keeps the current one. */
-START_TEST(test_select_unknown)
+/* A finished digest finished again fails (api/sha256.h): -1, and each time 32 bytes that are
+ * neither the real digest nor the previous failure's, so that a caller who ignores the -1
+ * finds nothing stored under them. */
+START_TEST(test_failed_digest_is_unique)
 {
-    ck_assert_int_eq(api_sha256_select(API_SHA256_PORTABLE), 0);
-    ck_assert_int_eq(api_sha256_select(7), -1);
-    ck_assert_int_eq(api_sha256_impl(), API_SHA256_PORTABLE);
-    ck_assert_int_eq(api_sha256_select(API_SHA256_AUTO), 0);
+    api_sha256 ctx;
+    uint8_t d[32], f1[32], f2[32];
+    char hex[65];
+    ck_assert_int_eq(api_sha256_init(&ctx), 0);
+    api_sha256_update(&ctx, "abc", 3);
+    ck_assert_int_eq(api_sha256_final(&ctx, d), 0);
+    hex_of(d, hex);
+    ck_assert_str_eq(hex, "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+    api_sha256_update(&ctx, "abc", 3); /* on a finished digest: nothing */
+    ck_assert_int_eq(api_sha256_final(&ctx, f1), -1);
+    ck_assert_int_eq(api_sha256_final(&ctx, f2), -1);
+    ck_assert_mem_ne(f1, d, 32);
+    ck_assert_mem_ne(f2, d, 32);
+    ck_assert_mem_ne(f1, f2, 32);
 }
 END_TEST
 
@@ -196,13 +180,13 @@ static Suite *sha256_suite(void)
 {
     Suite *s = suite_create("sha256");
     TCase *tc = tcase_create("nist");
-    tcase_add_loop_test(tc, test_abc, 0, 2);
-    tcase_add_loop_test(tc, test_448_bits, 0, 2);
-    tcase_add_loop_test(tc, test_million_a, 0, 2);
-    tcase_add_loop_test(tc, test_empty, 0, 2);
-    tcase_add_loop_test(tc, test_896_bits_bytewise, 0, 2);
-    tcase_add_test(tc, test_shani_matches_portable);
-    tcase_add_test(tc, test_select_unknown);
+    tcase_add_test(tc, test_abc);
+    tcase_add_test(tc, test_448_bits);
+    tcase_add_test(tc, test_million_a);
+    tcase_add_test(tc, test_empty);
+    tcase_add_test(tc, test_896_bits_bytewise);
+    tcase_add_test(tc, test_pieces_match_one_shot);
+    tcase_add_test(tc, test_failed_digest_is_unique);
     tcase_set_timeout(tc, 60);
     suite_add_tcase(s, tc);
     return s;
