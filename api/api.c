@@ -6,9 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "api/fastjson.h"
 #include "api/internal.h"
-#include "api/quickjson.h"
 #include "api/sha256.h"
 
 extern const api_field api_fields_bode[], api_fields_step[], api_fields_lsim[],
@@ -258,23 +256,22 @@ int api_prepare(const char *analysis, const char *body, size_t len, const api_li
             goto out;
         }
     }
-    /* large numeric arrays are read here, jansson gets the rest (api/fastjson.h) */
+    /* large numeric arrays are read here, jansson gets the rest (api/text/fastjson.h) */
     if (api_fast_scan(body, len, &fast) != 0)
         goto internal;
     {
         const char *text = fast.text != NULL ? fast.text : body;
         size_t text_len = fast.text != NULL ? fast.len : len;
         /* the quick reader builds the same tree for the plain bodies it takes (see
-         * api/quickjson.h); jansson reads the rest and reports every error */
-        if (api_quick_json_enabled)
-            root = api_quick_load(text, text_len);
+         * api/text/quickjson.h); jansson reads the rest and reports every error */
+        root = api_quick_load(text, text_len);
         if (root == NULL)
             root = json_loadb(text, text_len,
                               JSON_REJECT_DUPLICATES | JSON_DECODE_ANY | JSON_ALLOW_NUL |
                                   JSON_DECODE_INT_AS_REAL,
                               &jerr);
     }
-    if (root != NULL && api_fast_restore(root, &fast) != 0)
+    if (root != NULL && api_fast_restore(root, &fast, &api_request_packed_places) != 0)
         goto internal;
     if (root == NULL)
         api_fast_error_place(&fast, body, len, &jerr);
@@ -395,12 +392,16 @@ int api_call_key(const api_call *ccall, api_format fmt, char hex[65])
     if (!call->key_done[slot]) {
         canon_compute(call);
         if (call->canon_state == 1) {
-            api_sha256_init(&ctx);
+            api_sha256_init(&ctx); /* a failure shows in final's result */
             api_sha256_update(&ctx, API_ENGINE_VERSION, strlen(API_ENGINE_VERSION) + 1);
             api_sha256_update(&ctx, call->an->name, strlen(call->an->name) + 1);
             api_sha256_update(&ctx, f, strlen(f) + 1);
             api_sha256_update(&ctx, call->canonical, call->canonical_len);
-            api_sha256_final(&ctx, digest);
+            if (api_sha256_final(&ctx, digest) != 0) {
+                /* out of memory in libcrypto: no key; the canonical text is kept */
+                rc = -1;
+                goto out;
+            }
             for (int i = 0; i < 32; i++) {
                 call->key_hex[slot][2 * i] = digits[digest[i] >> 4];
                 call->key_hex[slot][2 * i + 1] = digits[digest[i] & 15];
@@ -413,6 +414,7 @@ int api_call_key(const api_call *ccall, api_format fmt, char hex[65])
             rc = -1;
         }
     }
+out:
     if (rc == 0)
         memcpy(hex, call->key_hex[slot], 65);
     else

@@ -1,5 +1,5 @@
 /* api_buf: contents and lengths after appends, the hard cap and the failed state (the
- * contract of api/buf.h), and JSON string escaping checked against RFC 8259 section 7 and
+ * contract of api/text/buf.h), and JSON string escaping checked against RFC 8259 section 7 and
  * the Unicode Standard's U+FFFD substitution of maximal subparts (section 3.9, table 3-8),
  * with jansson as an independent JSON and UTF-8 parser. */
 #include <check.h>
@@ -9,8 +9,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "api/buf.h"
-#include "api/numfmt.h"
+#include "api/text/buf.h"
+#include "api/text/numfmt.h"
 
 /* Appending pieces gives their concatenation; len counts the bytes, data is terminated. */
 START_TEST(test_append_and_take)
@@ -50,7 +50,7 @@ START_TEST(test_take_empty)
     ck_assert_str_eq(s, "");
     ck_assert_uint_eq(len, 0);
     free(s);
-    /* Nothing appended but the buffer allocated: still "" (api/buf.h: data NUL-terminated
+    /* Nothing appended but the buffer allocated: still "" (api/text/buf.h: data NUL-terminated
      * when non-NULL). */
     api_buf_init(&b, 10);
     ck_assert_int_eq(api_buf_append(&b, NULL, 0), 0);
@@ -137,8 +137,8 @@ START_TEST(test_cap_and_failed_state)
 }
 END_TEST
 
-/* Doubles in the JavaScript layout (api/numfmt.h, ECMA-262 Number::toString), non-finite as
- * null; a stride of 2 takes every other element. */
+/* Doubles in the JavaScript layout (api/text/numfmt.h, ECMA-262 Number::toString),
+ * non-finite as null; a stride of 2 takes every other element. */
 START_TEST(test_doubles)
 {
     const double x[] = {1.0, 9.0, 0.5, 9.0, NAN, 9.0, 1e21, 9.0, -0.0, 9.0, 0.1, 9.0};
@@ -217,7 +217,7 @@ START_TEST(test_doubles_near_cap)
 }
 END_TEST
 
-/* api_buf_reserve (api/buf.h): after reserving n bytes, appending n bytes leaves the data
+/* api_buf_reserve (api/text/buf.h): after reserving n bytes, appending n bytes leaves the data
  * where it was; a reservation past the cap does nothing (and the appends up to the cap
  * still work); on a failed buffer it fails. */
 START_TEST(test_reserve)
@@ -346,6 +346,50 @@ START_TEST(test_json_random_bytes)
 }
 END_TEST
 
+/* RFC 4180 section 2: a field with a comma, a double quote or a line break is enclosed in
+ * double quotes (rule 6) and a quote inside it is doubled (rule 7); any other field is
+ * written as it is (rule 5 allows quotes around any field, the writer adds none). */
+START_TEST(test_csv_fields)
+{
+    static const char *const cases[][2] = {
+        {"", ""},
+        {"magnitude", "magnitude"},
+        {"y0/u0 dB", "y0/u0 dB"},
+        {"a,b", "\"a,b\""},
+        {"say \"hi\"", "\"say \"\"hi\"\"\""},
+        {"\"", "\"\"\"\""},
+        {"line\r\nbreak", "\"line\r\nbreak\""},
+        {"lf\nonly", "\"lf\nonly\""},
+        {"\",\"", "\"\"\",\"\"\""},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        api_buf b;
+        char *out;
+        size_t len = 0;
+        api_buf_init(&b, 0);
+        ck_assert_int_eq(api_buf_csv_field(&b, cases[i][0]), 0);
+        out = api_buf_take(&b, &len);
+        ck_assert_ptr_nonnull(out);
+        ck_assert_str_eq(out, cases[i][1]);
+        ck_assert_uint_eq(len, strlen(cases[i][1]));
+        free(out);
+    }
+}
+END_TEST
+
+/* A field that passes the cap fails the buffer like any other append. */
+START_TEST(test_csv_field_cap)
+{
+    api_buf b;
+    api_buf_init(&b, 6);
+    ck_assert_int_eq(api_buf_csv_field(&b, "a\"b"), 0); /* "a""b" is 6 bytes */
+    ck_assert_str_eq(b.data, "\"a\"\"b\"");
+    ck_assert_int_eq(api_buf_csv_field(&b, ","), -1);
+    ck_assert_int_eq(b.failed, 1);
+    ck_assert_ptr_null(api_buf_take(&b, NULL));
+}
+END_TEST
+
 static Suite *buf_suite(void)
 {
     Suite *s = suite_create("buf");
@@ -362,6 +406,8 @@ static Suite *buf_suite(void)
     tcase_add_test(tc, test_json_utf8_valid);
     tcase_add_test(tc, test_json_utf8_invalid);
     tcase_add_test(tc, test_json_random_bytes);
+    tcase_add_test(tc, test_csv_fields);
+    tcase_add_test(tc, test_csv_field_cap);
     suite_add_tcase(s, tc);
     return s;
 }

@@ -1,6 +1,6 @@
-/* The growable, capped byte buffer of api/buf.h. Invariant: either data is NULL and len and
- * cap are 0, or len < cap, data[len] is NUL and len <= max. */
-#include "api/buf.h"
+/* The growable, capped byte buffer of api/text/buf.h. Invariant: either data is NULL and len
+ * and cap are 0, or len < cap, data[len] is NUL and len <= max. */
+#include "api/text/buf.h"
 
 #include <assert.h>
 #include <stdint.h>
@@ -8,7 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "api/numfmt.h"
+#include "api/text/numfmt.h"
 
 #ifdef __linux__
 #include <sys/mman.h>
@@ -303,6 +303,30 @@ int api_buf_json_string(api_buf *b, const char *s)
     }
     if (api_buf_append(b, run, (size_t)(p - run)) != 0)
         return -1;
+    return api_buf_append(b, "\"", 1);
+}
+
+/* Appends s as one CSV field (RFC 4180 section 2, rules 6 and 7): quoted only when it holds
+ * a comma, a quote or a line break, each quote inside doubled. Returns 0, or -1 (failed,
+ * freed). */
+int api_buf_csv_field(api_buf *b, const char *s)
+{
+    const char *p = s;
+
+    assert(s != NULL);
+    if (strpbrk(s, ",\"\r\n") == NULL)
+        return api_buf_puts(b, s);
+    api_buf_append(b, "\"", 1);
+    for (;;) {
+        const char *quote = strchr(p, '"');
+        if (quote == NULL)
+            break;
+        /* up to and with the quote, then the quote again */
+        api_buf_append(b, p, (size_t)(quote + 1 - p));
+        api_buf_append(b, "\"", 1);
+        p = quote + 1;
+    }
+    api_buf_puts(b, p);
     return api_buf_append(b, "\"", 1);
 }
 

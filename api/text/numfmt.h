@@ -2,8 +2,8 @@
  * writes them (JSON.stringify): the fewest significant digits that parse back to the same
  * double, plain notation for 1e-6 <= |x| < 1e21 ("100", "0.001", "123.456"), exponent form
  * otherwise ("1e-7", "1.5e+300"); "-0" for negative zero. */
-#ifndef LTI_API_NUMFMT_H
-#define LTI_API_NUMFMT_H
+#ifndef LTI_API_TEXT_NUMFMT_H
+#define LTI_API_TEXT_NUMFMT_H
 
 #include <stddef.h>
 
@@ -16,7 +16,7 @@
 
 /* Writes x into out (at least API_FMT_DOUBLE_MAX bytes, any of which it may write; those
  * past the NUL are unspecified), NUL-terminated, and returns the length. A non-finite x
- * writes "null" (the JSON form the contract uses) and returns 4. */
+ * writes "null" (JSON has no literal for it) and returns 4. Cannot fail. */
 size_t api_fmt_double(double x, char *out);
 
 /* Writes x[0], x[stride], ..., x[(n - 1) stride] (stride >= 1) as api_fmt_double does,
