@@ -1,27 +1,56 @@
-/* Load on the real daemon: 128 keep-alive connections, each a client thread, send a mix of
+/* Load on the ltid server: 128 keep-alive connections, each a client thread, send a mix of
  * analyses (bode, step, lsim, psd, info, noise; cached and uncached) and bad requests (422,
  * 400, 404) in rounds. Expected (docs/guarantees.md): no socket error, no 5xx, every status
- * the one its request kind must get, and the daemon's resident memory flat between rounds:
- * VmRSS after the last round at most 48 MiB above VmRSS after the first (warm) round.
+ * the one its request kind must get, and the server's heap flat between rounds: the bytes the
+ * allocator holds for the program after the last round at most HEAP_GROWTH_BYTES above the
+ * same count after the first (warm) round.
+ *
+ * The server runs in this process (srv_server_start after core_runtime_init: what ltid's
+ * main does, minus the signal wait) so that the allocator's own count is readable: glibc's
+ * mallinfo2 in a plain build, the sanitizer runtime's count under AddressSanitizer or
+ * ThreadSanitizer. The resident set is no measure of a leak under a sanitizer: ASan keeps
+ * freed blocks in a quarantine of up to 256 MiB that fills as the load runs, so ltid's VmRSS
+ * grew by 60 MiB in 8 s with nothing leaked; the sanitizer's count of allocated bytes leaves
+ * the quarantine out. VmRSS is still printed. An unreachable block is also reported by
+ * LeakSanitizer when this process exits (ASan builds), which fails the test.
+ *
  * The time is bounded: 150 s in a plain build, 8 s under AddressSanitizer, 4 s under
  * ThreadSanitizer (LTI_LOAD_SECONDS overrides). */
 #include <check.h>
 #include <pthread.h>
-#include <signal.h>
 #include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
 
+#include "core/core.h"
+#include "server/config.h"
+#include "server/log.h"
+#include "server/server.h"
 #include "tests/server/util_http.h"
 #include "tests/server/util_robust.h"
 #include "tests/server/util_tmp.h"
 
-#if defined(__SANITIZE_THREAD__)
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define LOAD_ASAN 1
+#endif
+#if __has_feature(thread_sanitizer)
+#define LOAD_TSAN 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__) && !defined(LOAD_ASAN)
+#define LOAD_ASAN 1
+#endif
+#if defined(__SANITIZE_THREAD__) && !defined(LOAD_TSAN)
+#define LOAD_TSAN 1
+#endif
+
+#if defined(LOAD_TSAN)
 #define LOAD_SECONDS 4.0
 #define ROUNDS 2
-#elif defined(__SANITIZE_ADDRESS__)
+#elif defined(LOAD_ASAN)
 #define LOAD_SECONDS 8.0
 #define ROUNDS 2
 #else
@@ -29,8 +58,37 @@
 #define ROUNDS 10
 #endif
 
+#if defined(LOAD_ASAN) || defined(LOAD_TSAN)
+/* From the sanitizer runtime (<sanitizer/allocator_interface.h>, which GCC does not ship):
+ * the bytes of blocks allocated and not yet freed; a block in ASan's quarantine counts as
+ * freed. */
+size_t __sanitizer_get_current_allocated_bytes(void);
+#define HEAP_SOURCE "sanitizer allocated bytes"
+#else
+#include <malloc.h>
+#define HEAP_SOURCE "mallinfo2 uordblks + hblkhd"
+#endif
+
 #define NCONN 128
-#define RSS_GROWTH_KIB (48 * 1024)
+/* The server's bounded stores that the test sets: the in-memory result cache and the queue of
+ * results waiting for the SQLite writer (its rate is capped, so the queue need not be empty
+ * when a round ends). Set small so that their filling cannot pass for a leak. */
+#define CACHE_MEM_BYTES (8u << 20)
+#define CACHE_WRITE_QUEUE_BYTES (8u << 20)
+/* What may legitimately be added after the first round, each store from empty to full:
+ * those two (16 MiB, and 1/16 more for the map of request bytes to keys beside the memory
+ * cache); the replies released back to each of the 2 workers, at most 8 MiB a worker
+ * (HOME_MAX_BYTES, server/server.c: 16 MiB); and 16 MiB for the rest: SQLite's page caches
+ * (2 MiB by default for each of its 5 connections: the HTTP threads', one a worker and job
+ * worker, the writer's), libmicrohttpd's 16 KiB a connection for the 128 connections, and the
+ * allocator's per-thread caches. 48.5 MiB in all; measured, the heap moves by about 2 MiB
+ * from round to round (12.6 to 14.6 MiB in a plain build). A leak of one block a request is
+ * past it after 48.5 MiB / (requests after the first round): about 350 bytes a request in the
+ * 150 s plain run at 1,000 requests a second (a loaded 2-core machine), 100 bytes at 3,500;
+ * several KiB under ASan, where LeakSanitizer also reports an unreachable block of any size
+ * when the process exits. */
+#define HEAP_GROWTH_BYTES ((long long)CACHE_MEM_BYTES + CACHE_MEM_BYTES / 16 + \
+                           CACHE_WRITE_QUEUE_BYTES + (16ll << 20) + (16ll << 20))
 
 typedef struct kind {
     const char *path;
@@ -120,27 +178,67 @@ static void *client_main(void *arg)
     return NULL;
 }
 
+/* Bytes the allocator holds for the program now (its blocks in use, not freed ones kept for
+ * reuse or in a sanitizer's quarantine). */
+static long long heap_in_use(void)
+{
+#if defined(LOAD_ASAN) || defined(LOAD_TSAN)
+    return (long long)__sanitizer_get_current_allocated_bytes();
+#else
+    struct mallinfo2 mi = mallinfo2();
+    return (long long)(mi.uordblks + mi.hblkhd);
+#endif
+}
+
+/* The heap of the server at rest after a round: GET /metrics first (it waits for the results
+ * already answered to reach SQLite), then the least of a few samples 50 ms apart, so that a
+ * connection still being torn down or a batch of the cache writer in flight is not counted. A
+ * leak raises every sample. */
+static long long heap_at_rest(int port)
+{
+    long long least = -1;
+    http_get_expect(port, "/metrics", NULL, 200);
+    for (int i = 0; i < 10; i++) {
+        long long b = heap_in_use();
+        if (least < 0 || b < least)
+            least = b;
+        msleep(50);
+    }
+    return least;
+}
+
 START_TEST(mixed_load_128_connections)
 {
     const char *env = getenv("LTI_LOAD_SECONDS");
     double total = env != NULL ? atof(env) : LOAD_SECONDS;
     double per_round = total / ROUNDS;
-    char *d = tmp_dir_make(), *db = tmp_path(d, "ltid.db"), *log = tmp_path(d, "server.log");
-    const char *args[] = {"--workers", "2", "--max-connections-per-ip", "512", "--log-level",
-                          "warn", NULL};
+    char *d = tmp_dir_make(), *db = tmp_path(d, "ltid.db"), err[256];
     static client cl[NCONN];
     pthread_t th[NCONN];
-    long rss[ROUNDS], requests = 0, errors = 0, fivexx = 0, wrong = 0;
-    ltid_proc p;
+    long long heap[ROUNDS];
+    long requests = 0, errors = 0, fivexx = 0, wrong = 0;
+    srv_config cfg;
+    srv_server *srv = NULL;
     double t0;
-    int rc = ltid_start(&p, db, log, args);
+    int port;
 
-    ck_assert_msg(rc == 0, "ltid did not start (%d)", rc);
+    srv_config_default(&cfg);
+    cfg.port = 0;
+    cfg.db = db;
+    cfg.workers = 2;
+    cfg.max_connections_per_ip = 512;
+    cfg.cache_mem_bytes = CACHE_MEM_BYTES;
+    cfg.cache_write_queue = CACHE_WRITE_QUEUE_BYTES;
+    cfg.log_level = SRV_LOG_WARN;
+    srv_log_set_level(cfg.log_level);
+    ck_assert_msg(srv_server_start(&cfg, &srv, err, sizeof err) == 0, "server did not start: %s",
+                  err);
+    port = srv_server_port(srv);
     t0 = rb_now();
     for (int round = 0; round < ROUNDS; round++) {
         double until = rb_now() + per_round;
         for (int i = 0; i < NCONN; i++) {
-            cl[i] = (client){.port = p.port, .index = i + round * NCONN, .until = until};
+            cl[i] = (client){.port = port, .index = i + round * NCONN, .until = until};
             ck_assert_int_eq(pthread_create(&th[i], NULL, client_main, &cl[i]), 0);
         }
         for (int i = 0; i < NCONN; i++) {
@@ -152,23 +250,24 @@ START_TEST(mixed_load_128_connections)
             if (cl[i].wrong > 0)
                 fprintf(stderr, "client %d: %s\n", i, cl[i].last_wrong);
         }
-        rss[round] = rb_rss_kib(p.pid);
-        printf("load round %d: %ld requests so far, VmRSS %ld KiB\n", round, requests,
-               rss[round]);
+        heap[round] = heap_at_rest(port);
+        printf("load round %d: %ld requests so far, heap %lld KiB (%s), VmRSS %ld KiB\n", round,
+               requests, heap[round] / 1024, HEAP_SOURCE, rb_rss_kib(getpid()));
     }
     printf("load: %d connections, %.0f s, %ld requests (%.0f/s), %ld socket errors, %ld 5xx, "
-           "VmRSS %ld -> %ld KiB\n", NCONN, rb_now() - t0, requests,
-           (double)requests / (rb_now() - t0), errors, fivexx, rss[0], rss[ROUNDS - 1]);
-    ck_assert_int_eq(ltid_stop(&p, SIGTERM), 0);
+           "heap %lld -> %lld KiB\n", NCONN, rb_now() - t0, requests,
+           (double)requests / (rb_now() - t0), errors, fivexx, heap[0] / 1024,
+           heap[ROUNDS - 1] / 1024);
+    srv_server_free(srv);
     ck_assert_int_eq(errors, 0);
     ck_assert_int_eq(fivexx, 0);
     ck_assert_int_eq(wrong, 0);
     ck_assert_int_gt(requests, NCONN);
-    ck_assert_int_gt(rss[0], 0);
-    ck_assert_msg(rss[ROUNDS - 1] - rss[0] <= RSS_GROWTH_KIB, "VmRSS grew from %ld to %ld KiB",
-                  rss[0], rss[ROUNDS - 1]);
+    ck_assert_int_gt(heap[0], 0);
+    ck_assert_msg(heap[ROUNDS - 1] - heap[0] <= HEAP_GROWTH_BYTES,
+                  "heap in use grew from %lld to %lld KiB (%s), more than %lld KiB", heap[0] / 1024,
+                  heap[ROUNDS - 1] / 1024, HEAP_SOURCE, HEAP_GROWTH_BYTES / 1024);
     free(db);
-    free(log);
     tmp_dir_remove(d);
 }
 END_TEST
@@ -177,9 +276,16 @@ int main(void)
 {
     Suite *s = suite_create("server_load");
     TCase *tc = tcase_create("load");
+    SRunner *sr;
+    int failed;
 
+    core_runtime_init();   /* as ltid's main: one BLAS thread, the workers are the parallelism */
     tcase_set_timeout(tc, 300);
     tcase_add_test(tc, mixed_load_128_connections);
     suite_add_tcase(s, tc);
-    return ltid_suite_main("server_load", s);
+    sr = srunner_create(s);
+    srunner_run_all(sr, CK_NORMAL);
+    failed = srunner_ntests_failed(sr);
+    srunner_free(sr);
+    return failed == 0 ? 0 : 1;
 }
