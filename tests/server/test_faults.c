@@ -325,9 +325,15 @@ START_TEST(per_address_connection_limit)
 {
     /* Expected (docs/ltid.md: --max-connections-per-ip): with a limit of 20, 20 idle
      * connections from 127.0.0.1 take every slot: a 21st connection is closed without an
-     * answer; once they are closed a normal request is answered again. */
+     * answer; once they are closed a normal request is answered again.
+     * The daemon counts a connection when it accepts it, and frees its slot when it sees the
+     * close, each on its own time: a loaded machine can delay either past any fixed sleep.
+     * So the 21st connects only once the accept queue is empty (all 20 were taken; its
+     * threads accept in parallel, and a 21st accepted at the same time as the 20th could take
+     * its slot), and the last request is asked again until the slots are free, for at most
+     * 30 s (a close left unseen that long would be a fault of the daemon). */
     enum { LIMIT = 20 };
-    int fds[LIMIT];
+    int fds[LIMIT], served = 0, queued;
     const char *args[] = {"--max-connections-per-ip", "20", NULL};
     ltid_proc p;
     http_resp r;
@@ -336,13 +342,22 @@ START_TEST(per_address_connection_limit)
         fds[i] = rb_connect(p.port, 5000);
         ck_assert_int_ge(fds[i], 0);
     }
-    msleep(200);
+    while ((queued = rb_accept_queue(p.port)) > 0)
+        msleep(10);
+    ck_assert_int_eq(queued, 0);
+    msleep(100);   /* margin for a thread preempted between an accept and its count */
     ck_assert_int_ne(http_post_json(p.port, "/v1/bode", NULL, QUICK, &r) == 0 && r.status == 200,
                      1);
     http_resp_free(&r);
     for (int i = 0; i < LIMIT; i++)
         close(fds[i]);
-    msleep(300);
+    for (double until = rb_now() + 30.0; !served && rb_now() < until;) {
+        served = http_post_json(p.port, "/v1/bode", NULL, QUICK, &r) == 0 && r.status == 200;
+        http_resp_free(&r);
+        if (!served)
+            msleep(50);
+    }
+    ck_assert_msg(served, "no answer 30 s after the 20 connections were closed");
     assert_served(p.port, NULL);
     ck_assert_int_eq(ltid_stop(&p, SIGTERM), 0);
 }

@@ -174,6 +174,26 @@ static int scan_proc(const char *file, int port, int *other)
     return found;
 }
 
+int rb_accept_queue(int port)
+{
+    char line[512];
+    int queued = -1;
+    FILE *f = fopen("/proc/net/tcp", "r");
+    if (f == NULL)
+        return -1;
+    while (fgets(line, sizeof line, f) != NULL) {
+        unsigned lport, st, rxq;
+        /* "sl: local rem st tx_queue:rx_queue ...": for a LISTEN socket rx_queue is the
+         * number of connections waiting to be accepted */
+        if (sscanf(line, " %*d: 0100007F:%x %*[0-9A-Fa-f]:%*x %x %*x:%x", &lport, &st, &rxq) ==
+                3 &&
+            (int)lport == port && st == 0x0A)
+            queued = (int)rxq;
+    }
+    fclose(f);
+    return queued;
+}
+
 int rb_listens_loopback_only(int port)
 {
     int other = 0;

@@ -22,6 +22,10 @@ int rb_exchange(int fd, const char *method, const char *path, const char *extra,
                 const char *body, size_t len, int *closed, char **body_out, char *head,
                 size_t headsz);
 
+/* Connections waiting in the accept queue of the socket listening on 127.0.0.1:port (read
+ * from /proc/net/tcp), or -1 when there is none. */
+int rb_accept_queue(int port);
+
 /* Whether 127.0.0.1:port is listened on only on the loopback address, read from
  * /proc/net/tcp and /proc/net/tcp6: 1 loopback only, 0 some other address, -1 not found. */
 int rb_listens_loopback_only(int port);
