@@ -1,7 +1,7 @@
 /* Bad input over HTTP, end to end: every file of the JSONTestSuite parsing corpus
  * ($LTI_SOURCE/../shared/data/JSONTestSuite/test_parsing, skipped with a notice when absent)
  * posted to a real ltid's /v1/bode; semantically bad requests with their JSON Pointer; a
- * 10^12-point request answered fast without the daemon's memory growing. Expected values
+ * 10^12-point request answered with little work and without the daemon's memory growing. Expected values
  * (API.md Errors): n_ files (not JSON) 400; y_ files (JSON, never a valid bode request) 422,
  * except the duplicated-key ones, 400 by design (api.c rejects duplicates); i_ files 400 or
  * 422; never a 5xx, and the daemon is still up and healthy at the end. */
@@ -166,9 +166,13 @@ END_TEST
 
 START_TEST(huge_sizes_answer_fast_with_bounded_memory)
 {
-    /* Expected: 10^12 points (bode grid, noise n, lsim t) are 422 in under 1 s each, and the
-     * daemon's VmRSS grows by less than 32 MiB over 30 such requests (10^12 doubles would be
-     * 8 TB: the limit is checked before allocating). */
+    /* Expected: 10^12 points (bode grid, noise n, lsim t) are 422 for which the daemon spends
+     * under 1 s of CPU each, and the daemon's VmRSS grows by less than 32 MiB over 30 such
+     * requests (10^12 doubles would be 8 TB and hours of work: the limit is checked before
+     * allocating). The daemon's CPU time, not the time to the answer: on a loaded machine the
+     * answer may wait for a core for any time, with no work done meanwhile. Both are printed.
+     * The resident set is a fair measure here, though not in general under AddressSanitizer
+     * (its quarantine holds freed blocks): 30 small requests put at most a few MiB there. */
     static const char *const bodies[][2] = {
         {"/v1/bode", "{\"system\": {\"gain\": 1}, \"w\": {\"start\": 1, \"stop\": 2, \"points\": "
                      "1e12}}"},
@@ -177,17 +181,24 @@ START_TEST(huge_sizes_answer_fast_with_bounded_memory)
                      "{\"step\": {}}}"},
     };
     long rss0 = rb_rss_kib(proc.pid), rss1;
+    double worst_cpu = 0, worst_wall = 0;
     for (int k = 0; k < 30; k++) {
         http_resp r;
-        double t0 = rb_now(), dt;
+        double c0 = rb_cpu_s(proc.pid), t0 = rb_now(), cpu, wall;
+        ck_assert_double_ge(c0, 0);
         ck_assert_int_eq(http_post_json(proc.port, bodies[k % 3][0], NULL, bodies[k % 3][1], &r),
                          0);
-        dt = rb_now() - t0;
+        wall = rb_now() - t0;
+        cpu = rb_cpu_s(proc.pid) - c0;
         ck_assert_int_eq(r.status, 422);
-        ck_assert_msg(dt < 1.0, "%s took %.2f s", bodies[k % 3][0], dt);
+        ck_assert_msg(cpu < 1.0, "%s took %.2f s of the daemon's CPU", bodies[k % 3][0], cpu);
+        worst_cpu = cpu > worst_cpu ? cpu : worst_cpu;
+        worst_wall = wall > worst_wall ? wall : worst_wall;
         http_resp_free(&r);
     }
     rss1 = rb_rss_kib(proc.pid);
+    printf("huge_sizes: worst %.3f s of CPU, %.3f s to the answer; VmRSS %ld -> %ld KiB\n",
+           worst_cpu, worst_wall, rss0, rss1);
     ck_assert_int_gt(rss0, 0);
     ck_assert_msg(rss1 - rss0 < 32 * 1024, "VmRSS %ld -> %ld KiB", rss0, rss1);
 }

@@ -45,6 +45,33 @@ long rb_rss_kib(pid_t pid)
     return kib;
 }
 
+double rb_cpu_s(pid_t pid)
+{
+    char path[64], line[1024];
+    unsigned long long utime, stime;
+    const char *after;
+    long ticks = sysconf(_SC_CLK_TCK);
+    FILE *f;
+    snprintf(path, sizeof path, "/proc/%d/stat", (int)pid);
+    f = fopen(path, "r");
+    if (f == NULL)
+        return -1;
+    if (fgets(line, sizeof line, f) == NULL) {
+        fclose(f);
+        return -1;
+    }
+    fclose(f);
+    /* "pid (comm) state ppid ...": comm may hold spaces and parentheses, so count the
+     * fields after its last ')': utime and stime are fields 14 and 15 of the line, the
+     * 12th and 13th after state */
+    after = strrchr(line, ')');
+    if (after == NULL || ticks <= 0 ||
+        sscanf(after + 1, " %*c %*d %*d %*d %*d %*d %*u %*u %*u %*u %*u %llu %llu", &utime,
+               &stime) != 2)
+        return -1;
+    return (double)(utime + stime) / (double)ticks;
+}
+
 double rb_now(void)
 {
     struct timespec ts;

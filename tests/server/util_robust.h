@@ -1,5 +1,5 @@
 /* Test support for the robustness suites (test_access, test_faults, test_load, test_input):
- * raw sockets to the daemon, its resident memory, a keep-alive HTTP/1.1 client. */
+ * raw sockets to the daemon, its resident memory and CPU time, a keep-alive HTTP/1.1 client. */
 #ifndef LTI_TESTS_SERVER_UTIL_ROBUST_H
 #define LTI_TESTS_SERVER_UTIL_ROBUST_H
 
@@ -10,6 +10,10 @@
 int rb_connect(int port, int timeout_ms);
 /* VmRSS of pid in KiB (from /proc/PID/status), or -1. */
 long rb_rss_kib(pid_t pid);
+/* CPU seconds pid has used so far, user and system, all its threads (from /proc/PID/stat, in
+ * clock ticks: 10 ms steps on Linux), or -1. Unlike the time an answer takes, it does not
+ * grow with what else the machine is running. */
+double rb_cpu_s(pid_t pid);
 /* Monotonic seconds. */
 double rb_now(void);
 
