@@ -4,8 +4,8 @@
  * field added; then absurd sizes and numbers near overflow. What is expected comes from
  * API.md "Errors": a wrong type, a missing or unknown field is 422 problem+json with the JSON
  * Pointer of the field; sizes past the limits are refused by validation (422) before anything
- * of that size is allocated, which the test checks by time and by the growth of the peak
- * resident set; no request is a 5xx. */
+ * of that size is allocated, which the test checks by CPU time and by the growth of the peak
+ * memory (the resident set; under a sanitizer, the bytes allocated); no request is a 5xx. */
 #include <check.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -221,20 +221,95 @@ END_TEST
 
 /* ---- sizes ---- */
 
-static double now_s(void)
+/* CPU seconds this thread has used. A request is parsed and validated on the calling thread
+ * (api_prepare and api_run start no thread, the BLAS runs single-threaded), so this is the
+ * work done for it, whatever else the machine runs at the time; wall time is not: a loaded
+ * machine stretches it by any factor. */
+static double thread_cpu_s(void)
 {
     struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
     return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
 }
 
-/* Peak resident set of this process, KiB. */
-static long peak_rss_kib(void)
+/* The most memory the process held at once, in bytes, since peak_reset.
+ * Without a sanitizer: the peak resident set (getrusage). Under AddressSanitizer or
+ * ThreadSanitizer the resident set says nothing of what the code allocated: ASan keeps freed
+ * blocks in a quarantine (up to 256 MiB) instead of reusing them, and both map shadow memory
+ * for every page touched, so the peak grows with every allocation ever made. There the count
+ * is the bytes of blocks allocated and not yet freed, kept through the runtime's malloc and
+ * free hooks; a block in the quarantine counts as freed, a block allocated and never touched
+ * counts at its full size. */
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define SEMANTIC_SANITIZER_HEAP 1
+#endif
+#endif
+#if (defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)) && \
+    !defined(SEMANTIC_SANITIZER_HEAP)
+#define SEMANTIC_SANITIZER_HEAP 1
+#endif
+
+#if defined(SEMANTIC_SANITIZER_HEAP)
+#include <stdatomic.h>
+
+/* From the sanitizer runtime (<sanitizer/allocator_interface.h>, which GCC does not ship). */
+size_t __sanitizer_get_allocated_size(const volatile void *p);
+int __sanitizer_install_malloc_and_free_hooks(void (*malloc_hook)(const volatile void *, size_t),
+                                              void (*free_hook)(const volatile void *));
+
+static atomic_llong heap_now, heap_peak;
+
+static void on_malloc(const volatile void *p, size_t n)
+{
+    long long now = atomic_fetch_add(&heap_now, (long long)n) + (long long)n;
+    long long peak = atomic_load(&heap_peak);
+    while (now > peak && !atomic_compare_exchange_weak(&heap_peak, &peak, now)) {
+    }
+}
+
+static void on_free(const volatile void *p)
+{
+    if (p != NULL)
+        atomic_fetch_sub(&heap_now, (long long)__sanitizer_get_allocated_size(p));
+}
+
+static void peak_init(void)
+{
+    if (__sanitizer_install_malloc_and_free_hooks(on_malloc, on_free) == 0) {
+        fprintf(stderr, "api_semantic: the sanitizer took no malloc hooks\n");
+        exit(1);
+    }
+}
+
+static long long peak_reset(void)
+{
+    long long now = atomic_load(&heap_now);
+    atomic_store(&heap_peak, now);
+    return now;
+}
+
+static long long peak_bytes(void)
+{
+    return atomic_load(&heap_peak);
+}
+#else
+static void peak_init(void)
+{
+}
+
+static long long peak_bytes(void)
 {
     struct rusage ru;
     getrusage(RUSAGE_SELF, &ru);
-    return ru.ru_maxrss;
+    return (long long)ru.ru_maxrss * 1024;
 }
+
+static long long peak_reset(void)
+{
+    return peak_bytes();   /* a peak resident set cannot be reset: growth from here */
+}
+#endif
 
 typedef struct size_case {
     const char *analysis;
@@ -320,27 +395,28 @@ static char *make_body(int i)
 
 START_TEST(absurd_sizes_refused_fast)
 {
-    /* Refused by validation: 422 with the path, in under 2 s (a 10^12-point grid would take
-     * hours and 8 TB), and the peak resident set grows by less than 64 MiB plus 32 bytes per
-     * byte of the body: what parsing the body itself may take (a JSON tree of up to one
-     * number per two bytes, with sanitizer redzones), never anything of the requested size. */
+    /* Refused by validation: 422 with the path, in under 2 s of CPU (a 10^12-point grid would
+     * take hours and 8 TB), and the peak memory (peak_bytes) grows by less than 64 MiB plus
+     * 32 bytes per byte of the body: what parsing the body itself may take (a JSON tree of up
+     * to one number per two bytes, with sanitizer redzones in a resident set), never anything
+     * of the requested size. */
     const size_case *sc = &sizes[_i];
     char *body = sc->body != NULL ? NULL : make_body(_i);
     const char *text = sc->body != NULL ? sc->body : body;
-    long rss0 = peak_rss_kib();
-    double t0 = now_s();
+    long long peak0 = peak_reset();
+    double t0 = thread_cpu_s();
     char *raw = NULL;
     int status;
     json_t *p = api_test_call(sc->analysis, text, API_FORMAT_JSON, &status, &raw);
-    double dt = now_s() - t0;
-    long grew = peak_rss_kib() - rss0;
+    double dt = thread_cpu_s() - t0;
+    long grew = (long)((peak_bytes() - peak0) / 1024);
 
     ck_assert_msg(status == 422, "case %d: status %d: %.300s", _i, status, raw);
     ck_assert_msg(api_test_has_path(p, sc->path), "case %d: no error at \"%s\": %.300s", _i,
                   sc->path, raw);
-    ck_assert_msg(dt < 2.0, "case %d took %.2f s", _i, dt);
+    ck_assert_msg(dt < 2.0, "case %d took %.2f s of CPU", _i, dt);
     ck_assert_msg(grew < 64 * 1024 + (long)(32 * strlen(text) / 1024),
-                  "case %d: peak RSS grew by %ld KiB for a body of %zu bytes", _i, grew,
+                  "case %d: peak memory grew by %ld KiB for a body of %zu bytes", _i, grew,
                   strlen(text));
     json_decref(p);
     free(raw);
@@ -489,6 +565,7 @@ int main(void)
 {
     SRunner *sr = srunner_create(semantic_suite());
     int failed;
+    peak_init();
     srunner_run_all(sr, CK_NORMAL);
     failed = srunner_ntests_failed(sr);
     srunner_free(sr);
