@@ -253,6 +253,7 @@ START_TEST(mixed_load_128_connections)
         heap[round] = heap_at_rest(port);
         printf("load round %d: %ld requests so far, heap %lld KiB (%s), VmRSS %ld KiB\n", round,
                requests, heap[round] / 1024, HEAP_SOURCE, rb_rss_kib(getpid()));
+        fflush(stdout);   /* the rounds are seen in the log even when a check fails later */
     }
     printf("load: %d connections, %.0f s, %ld requests (%.0f/s), %ld socket errors, %ld 5xx, "
            "heap %lld -> %lld KiB\n", NCONN, rb_now() - t0, requests,
