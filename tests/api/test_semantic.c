@@ -15,6 +15,7 @@
 
 #include "api/api.h"
 #include "api/internal.h"
+#include "core/core.h"
 #include "util_api.h"
 
 #define TF1 "{\"tf\": {\"num\": [1], \"den\": [1, 1]}}"
@@ -221,10 +222,31 @@ END_TEST
 
 /* ---- sizes ---- */
 
-/* CPU seconds this thread has used. A request is parsed and validated on the calling thread
- * (api_prepare and api_run start no thread, the BLAS runs single-threaded), so this is the
- * work done for it, whatever else the machine runs at the time; wall time is not: a loaded
- * machine stretches it by any factor. */
+/* Built with AddressSanitizer or ThreadSanitizer (GCC and clang say it differently). */
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define SEMANTIC_SANITIZER 1
+#endif
+#endif
+#if (defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)) && \
+    !defined(SEMANTIC_SANITIZER)
+#define SEMANTIC_SANITIZER 1
+#endif
+
+/* CPU seconds a refusal may take: reading the body is all the work it does. The heaviest case,
+ * the 2 MB body of a 1000 x 1000 gain matrix, measured 0.16 s in a plain build, 0.47 s under
+ * ASan and 1.2 s under TSan (which slows such code 5 to 15 times); a 10^12-point computation
+ * would take hours either way. */
+#if defined(SEMANTIC_SANITIZER)
+#define REFUSAL_CPU_S 10.0
+#else
+#define REFUSAL_CPU_S 2.0
+#endif
+
+/* CPU seconds this thread has used. A request is parsed, validated and computed on the
+ * calling thread (api_prepare and api_run start no thread; main makes the BLAS single-threaded
+ * with core_runtime_init, as ltid does), so this is the work done for it, whatever else the
+ * machine runs at the time; wall time is not: a loaded machine stretches it by any factor. */
 static double thread_cpu_s(void)
 {
     struct timespec ts;
@@ -240,17 +262,7 @@ static double thread_cpu_s(void)
  * is the bytes of blocks allocated and not yet freed, kept through the runtime's malloc and
  * free hooks; a block in the quarantine counts as freed, a block allocated and never touched
  * counts at its full size. */
-#if defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
-#define SEMANTIC_SANITIZER_HEAP 1
-#endif
-#endif
-#if (defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)) && \
-    !defined(SEMANTIC_SANITIZER_HEAP)
-#define SEMANTIC_SANITIZER_HEAP 1
-#endif
-
-#if defined(SEMANTIC_SANITIZER_HEAP)
+#if defined(SEMANTIC_SANITIZER)
 #include <stdatomic.h>
 
 /* From the sanitizer runtime (<sanitizer/allocator_interface.h>, which GCC does not ship). */
@@ -395,8 +407,8 @@ static char *make_body(int i)
 
 START_TEST(absurd_sizes_refused_fast)
 {
-    /* Refused by validation: 422 with the path, in under 2 s of CPU (a 10^12-point grid would
-     * take hours and 8 TB), and the peak memory (peak_bytes) grows by less than 64 MiB plus
+    /* Refused by validation: 422 with the path, in under REFUSAL_CPU_S of CPU (a 10^12-point
+     * grid would take hours and 8 TB), and the peak memory (peak_bytes) grows by less than 64 MiB plus
      * 32 bytes per byte of the body: what parsing the body itself may take (a JSON tree of up
      * to one number per two bytes, with sanitizer redzones in a resident set), never anything
      * of the requested size. */
@@ -414,7 +426,8 @@ START_TEST(absurd_sizes_refused_fast)
     ck_assert_msg(status == 422, "case %d: status %d: %.300s", _i, status, raw);
     ck_assert_msg(api_test_has_path(p, sc->path), "case %d: no error at \"%s\": %.300s", _i,
                   sc->path, raw);
-    ck_assert_msg(dt < 2.0, "case %d took %.2f s of CPU", _i, dt);
+    printf("absurd_sizes case %d: %.3f s of CPU, peak memory +%ld KiB\n", _i, dt, grew);
+    ck_assert_msg(dt < REFUSAL_CPU_S, "case %d took %.2f s of CPU", _i, dt);
     ck_assert_msg(grew < 64 * 1024 + (long)(32 * strlen(text) / 1024),
                   "case %d: peak memory grew by %ld KiB for a body of %zu bytes", _i, grew,
                   strlen(text));
@@ -565,6 +578,7 @@ int main(void)
 {
     SRunner *sr = srunner_create(semantic_suite());
     int failed;
+    core_runtime_init();   /* BLAS on this thread: its CPU time is all the work */
     peak_init();
     srunner_run_all(sr, CK_NORMAL);
     failed = srunner_ntests_failed(sr);
