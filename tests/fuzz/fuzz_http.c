@@ -96,8 +96,11 @@ static size_t answer_length(const char *buf, size_t n, int head_request)
 
 /* Sends len bytes on a new connection, shuts the write side, reads the first answer (or up
  * to the close; at most outsz - 1 bytes kept). Returns the bytes read, or -1 when the
- * connection failed. */
-static ssize_t exchange(const void *req, size_t len, char *out, size_t outsz)
+ * connection failed. A fuzz input may be an incomplete request, which the server answers
+ * only at --conn-timeout: with complete 0, no byte in the first 300 ms gives up (0 bytes).
+ * A request known to be complete (complete 1) gets 15 s for its first byte like any other:
+ * a loaded machine can keep the server from answering for longer than 300 ms. */
+static ssize_t exchange(const void *req, size_t len, char *out, size_t outsz, int complete)
 {
     struct sockaddr_in a = {.sin_family = AF_INET, .sin_port = htons((uint16_t)port)};
     struct timeval tv = {15, 0}, quick = {0, 300000};
@@ -125,12 +128,14 @@ static ssize_t exchange(const void *req, size_t len, char *out, size_t outsz)
         len -= (size_t)w;
     }
     shutdown(fd, SHUT_WR);
-    setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &quick, sizeof quick);
+    if (!complete)
+        setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &quick, sizeof quick);
     while (got + 1 < outsz) {
         ssize_t r = recv(fd, out + got, outsz - 1 - got, 0);
         if (r < 0 && errno == EINTR)
             continue;
-        if (r < 0 && (errno == EAGAIN || errno == EWOULDBLOCK) && got == 0 && first) {
+        if (r < 0 && (errno == EAGAIN || errno == EWOULDBLOCK) && got == 0 && first &&
+            !complete) {
             /* nothing after 300 ms: libmicrohttpd waits for the rest of an incomplete request
              * until --conn-timeout even after the half-close; leave (the server then sees the
              * client go, which is a path worth fuzzing too) */
@@ -179,11 +184,11 @@ static void check_answer(const char *ans, ssize_t n, const uint8_t *data, size_t
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     static char ans[1 << 16];
-    ssize_t n = exchange(data, size, ans, sizeof ans);
+    ssize_t n = exchange(data, size, ans, sizeof ans, 0);
     check_answer(ans, n, data, size);
     if (++runs % 256 == 0) {
         static const char hz[] = "GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n";
-        n = exchange(hz, sizeof hz - 1, ans, sizeof ans);
+        n = exchange(hz, sizeof hz - 1, ans, sizeof ans, 1);
         if (n <= 0 || strncmp(ans, "HTTP/1.1 200", 12) != 0) {
             fprintf(stderr, "fuzz_http: /healthz after %lu inputs: %.200s\n", runs, ans);
             abort();
