@@ -45,6 +45,33 @@ long rb_rss_kib(pid_t pid)
     return kib;
 }
 
+double rb_cpu_s(pid_t pid)
+{
+    char path[64], line[1024];
+    unsigned long long utime, stime;
+    const char *after;
+    long ticks = sysconf(_SC_CLK_TCK);
+    FILE *f;
+    snprintf(path, sizeof path, "/proc/%d/stat", (int)pid);
+    f = fopen(path, "r");
+    if (f == NULL)
+        return -1;
+    if (fgets(line, sizeof line, f) == NULL) {
+        fclose(f);
+        return -1;
+    }
+    fclose(f);
+    /* "pid (comm) state ppid ...": comm may hold spaces and parentheses, so count the
+     * fields after its last ')': utime and stime are fields 14 and 15 of the line, the
+     * 12th and 13th after state */
+    after = strrchr(line, ')');
+    if (after == NULL || ticks <= 0 ||
+        sscanf(after + 1, " %*c %*d %*d %*d %*d %*d %*u %*u %*u %*u %*u %llu %llu", &utime,
+               &stime) != 2)
+        return -1;
+    return (double)(utime + stime) / (double)ticks;
+}
+
 double rb_now(void)
 {
     struct timespec ts;
@@ -172,6 +199,26 @@ static int scan_proc(const char *file, int port, int *other)
     }
     fclose(f);
     return found;
+}
+
+int rb_accept_queue(int port)
+{
+    char line[512];
+    int queued = -1;
+    FILE *f = fopen("/proc/net/tcp", "r");
+    if (f == NULL)
+        return -1;
+    while (fgets(line, sizeof line, f) != NULL) {
+        unsigned lport, st, rxq;
+        /* "sl: local rem st tx_queue:rx_queue ...": for a LISTEN socket rx_queue is the
+         * number of connections waiting to be accepted */
+        if (sscanf(line, " %*d: 0100007F:%x %*[0-9A-Fa-f]:%*x %x %*x:%x", &lport, &st, &rxq) ==
+                3 &&
+            (int)lport == port && st == 0x0A)
+            queued = (int)rxq;
+    }
+    fclose(f);
+    return queued;
 }
 
 int rb_listens_loopback_only(int port)
