@@ -40,8 +40,9 @@ int srv_run_poll(void *user, double progress)
 }
 
 /* Fills rq->exact: SHA-256 over the analysis name, the format and the body bytes, each part
- * ended by a NUL so that no two different requests share the text hashed. */
-static void exact_digest(srv_request *rq)
+ * ended by a NUL so that no two different requests share the text hashed. Returns 0, or -1
+ * with rq->exact "" when libcrypto failed (the request then goes to a worker). */
+static int exact_digest(srv_request *rq)
 {
     api_sha256 h;
     uint8_t d[32];
@@ -52,12 +53,16 @@ static void exact_digest(srv_request *rq)
     api_sha256_update(&h, &fmt, 1);
     api_sha256_update(&h, "", 1);
     api_sha256_update(&h, rq->body, rq->len);
-    api_sha256_final(&h, d);
+    if (api_sha256_final(&h, d) != 0) {
+        rq->exact[0] = '\0';
+        return -1;
+    }
     for (int i = 0; i < 32; i++) {
         rq->exact[2 * i] = hex[d[i] >> 4];
         rq->exact[2 * i + 1] = hex[d[i] & 15];
     }
     rq->exact[64] = '\0';
+    return 0;
 }
 
 /* A lookup, never an analysis: 304 when If-None-Match names the ETag, else the stored bytes
@@ -68,8 +73,7 @@ int srv_answer_from_memory(srv_server *s, srv_request *rq)
     if (!srv_cache_by_bytes(s->cache) || rq->route == SRV_ROUTE_JOBS ||
         rq->cache == SRV_CACHE_NONE || rq->len > EXACT_MAX_BODY || srv_db_failed(s->db))
         return 0;
-    exact_digest(rq);
-    if (rq->cache != SRV_CACHE_USE)
+    if (exact_digest(rq) != 0 || rq->cache != SRV_CACHE_USE)
         return 0;
     char key[65];
     if (!srv_cache_alias(s->cache, rq->exact, key))
