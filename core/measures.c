@@ -240,27 +240,72 @@ static int loop_at(core_freqresp_plan *plan, double w, double complex *L)
            && isfinite(cimag(*L)) && *L != 0.0;
 }
 
-/* Refines a gain crossover in (a, b) where log|L| changes sign (sa = sign at a). */
-static double refine_gain(core_freqresp_plan *plan, double a, double b, int sa)
+/* A real function of the frequency whose root a crossover is: f(w) = |L(jw)| - 1 for a gain
+ * crossover, Im L(jw) / |L(jw)| (the sine of the phase) for a phase crossover. NAN where L
+ * cannot be evaluated (a pole). */
+typedef enum { CROSS_GAIN, CROSS_PHASE } cross_kind;
+
+static double crossing_fn(core_freqresp_plan *plan, cross_kind kind, double w)
 {
-    for (int it = 0; it < 200 && b - a > 2.0 * DBL_EPSILON * b; it++) {
-        double c = sqrt(a * b);
-        if (!(c > a && c < b))
-            break;
-        double complex L;
-        if (!loop_at(plan, c, &L))
-            break;
-        int sc = cabs(L) > 1.0;
-        if (sc == sa)
-            a = c;
-        else
-            b = c;
-    }
-    return 0.5 * (a + b);
+    double complex L;
+    if (!loop_at(plan, w, &L))
+        return NAN;
+    double a = cabs(L);
+    return kind == CROSS_GAIN ? a - 1.0 : cimag(L) / a;
 }
 
-/* Refines a phase crossover in (a, b): the phase continued from pa (unwrapped, at a) crosses
- * level. */
+/* A root of the crossing function in [a, b], given fa = f(a) and fb = f(b) of opposite signs
+ * (neither 0), to rounding: the Illinois variant of regula falsi (the value kept at an end
+ * that is not replaced twice in a row is halved), with a bisection step whenever three steps
+ * have not halved the bracket. Ends when no double lies strictly inside the bracket, or f is
+ * exactly 0, and returns the end with the smaller |f|. */
+static double find_crossing(core_freqresp_plan *plan, cross_kind kind, double a, double fa,
+                            double b, double fb)
+{
+    assert(a < b && ((fa < 0.0 && fb > 0.0) || (fa > 0.0 && fb < 0.0)));
+    double abs_fa = fabs(fa), abs_fb = fabs(fb); /* |f| at the ends, never halved */
+    int kept = 0;                /* -1: a was kept by the last step, +1: b was, 0: neither */
+    double width_ref = b - a;    /* the bracket width at the last safeguard check */
+    int since_check = 0;
+    for (int it = 0; it < 400; it++) {
+        int bisect = 0;
+        if (++since_check == 3) {
+            bisect = b - a > 0.5 * width_ref;
+            since_check = 0;
+            width_ref = b - a;
+        }
+        double c = bisect ? a + 0.5 * (b - a) : (a * fb - b * fa) / (fb - fa);
+        if (!(c > a && c < b))
+            c = a + 0.5 * (b - a);
+        if (!(c > a && c < b))
+            break; /* a and b are neighbouring doubles */
+        double fc = crossing_fn(plan, kind, c);
+        if (fc == 0.0)
+            return c;
+        if (isnan(fc))
+            break;
+        if ((fc < 0.0) == (fa < 0.0)) {
+            a = c;
+            fa = fc;
+            abs_fa = fabs(fc);
+            if (kept == 1)
+                fb *= 0.5; /* b kept twice: Illinois halves its value */
+            kept = 1;
+        } else {
+            b = c;
+            fb = fc;
+            abs_fb = fabs(fc);
+            if (kept == -1)
+                fa *= 0.5;
+            kept = -1;
+        }
+    }
+    return abs_fa <= abs_fb ? a : b;
+}
+
+/* Refines a phase crossover in (a, b) by bisection on the phase continued from pa (unwrapped,
+ * at a) across level: the fallback when the sine of the phase does not change sign at the
+ * ends (the phase turns by nearly 180 degrees within one grid step). */
 static double refine_phase(core_freqresp_plan *plan, double a, double b, double pa, double level)
 {
     double complex La;
@@ -296,6 +341,31 @@ static void consider_gain_margin(core_margins *out, double gm, double w)
         out->gain_margin_db = gm_db;
         out->w_phase_crossover = w;
     }
+}
+
+/* A gain crossover at w: keeps the phase margin 180 + angle L(jw) (wrapped to (-180, 180])
+ * of smallest magnitude (MATLAB margin); the first candidate wins ties. */
+static void consider_phase_margin(core_margins *out, core_freqresp_plan *plan, double w)
+{
+    double complex L;
+    if (!loop_at(plan, w, &L))
+        return;
+    double pm = wrap180(180.0 + carg(L) * (180.0 / M_PI));
+    if (isnan(out->w_gain_crossover) || fabs(pm) < fabs(out->phase_margin_deg)) {
+        out->phase_margin_deg = pm;
+        out->w_gain_crossover = w;
+    }
+}
+
+/* A phase crossover candidate at w: L(jw) on the negative real axis (Re L < 0, and the sine
+ * of the phase within 1e-6 of 0, which rejects a sign change of Im L through a pole) gives
+ * the gain margin 1/|L(jw)|. */
+static void consider_phase_crossover(core_margins *out, core_freqresp_plan *plan, double w)
+{
+    double complex L;
+    if (!loop_at(plan, w, &L) || !(creal(L) < 0.0) || !(fabs(cimag(L)) <= 1e-6 * cabs(L)))
+        return;
+    consider_gain_margin(out, 1.0 / cabs(L), w);
 }
 
 int core_margins_compute(const core_ss *sys, int out_i, int in_j, core_margins *out)
@@ -339,48 +409,65 @@ int core_margins_compute(const core_ss *sys, int out_i, int in_j, core_margins *
     err = core_freqresp_plan_new(&siso, &plan);
     if (err != CORE_OK)
         goto free_grid;
-    /* A phase crossover at w = 0 (as MATLAB reports it): the low-frequency asymptote K s^k
-     * has phase 90k (+180 for K < 0) = -180 mod 360; |L(0)| is infinite for k < 0 (gain
-     * margin 0), |K| for k = 0, and 0 for k > 0 (gain margin INFINITY). */
-    int order = 0;
-    double K = 0.0;
-    err = core_lowfreq_asymptote(&siso, 0, 0, &order, &K);
+    /* A phase crossover at w = 0 (as MATLAB reports it, and python-control's margin test
+     * "example21"): a finite negative DC gain G0 has phase 180, gain margin 1/|G0|. G0 comes
+     * from the solve of core_dcgain, which holds when the slowest poles are far below the
+     * norm of A (example21 has poles at 5e-4 and -1e-4 next to -100). Otherwise (a pole or
+     * a zero at s = 0) the low-frequency asymptote K s^k decides: its phase 90k (+180 for
+     * K < 0) = -180 mod 360 gives a gain margin 0 for k < 0 (|L(0)| infinite) and INFINITY
+     * for k > 0. */
+    double g0 = 0.0;
+    err = core_dcgain(&siso, &g0);
     if (err != CORE_OK)
         goto free_plan;
-    if (K != 0.0) {
-        int phase0 = 90 * order + (K < 0.0 ? 180 : 0);
-        if (((phase0 % 360) + 360) % 360 == 180)
-            consider_gain_margin(out, order < 0 ? 0.0 : (order == 0 ? 1.0 / fabs(K) : INFINITY),
-                                 0.0);
+    if (isfinite(g0) && g0 != 0.0) {
+        if (g0 < 0.0)
+            consider_gain_margin(out, -1.0 / g0, 0.0);
+    } else {
+        int order = 0;
+        double K = 0.0;
+        err = core_lowfreq_asymptote(&siso, 0, 0, &order, &K);
+        if (err != CORE_OK)
+            goto free_plan;
+        if (K != 0.0 && order != 0) {
+            int phase0 = 90 * order + (K < 0.0 ? 180 : 0);
+            if (((phase0 % 360) + 360) % 360 == 180)
+                consider_gain_margin(out, order < 0 ? 0.0 : INFINITY, 0.0);
+        }
     }
-    double best_pm = INFINITY;
+    /* Crossovers are bracketed on the grid (a crossing exactly at a grid point is taken
+     * there) and located to rounding as roots of |L| - 1 and of the sine of the phase. */
     size_t prev = nw; /* index of the previous finite point */
     for (size_t k = 0; k < nw; k++) {
         if (!isfinite(ph[k]))
             continue;
+        double gk = cabs(L[k]) - 1.0;
+        if (gk == 0.0)
+            consider_phase_margin(out, plan, w[k]);
+        /* An odd multiple of 180 degrees exactly at this point. */
+        if (fmod(fabs(ph[k]), 360.0) == 180.0)
+            consider_phase_crossover(out, plan, w[k]);
         if (prev < nw) {
             double a = w[prev], b = w[k];
-            int ga = cabs(L[prev]) > 1.0, gb = cabs(L[k]) > 1.0;
-            if (ga != gb) {
-                double wc = refine_gain(plan, a, b, ga);
-                double complex Lc;
-                if (loop_at(plan, wc, &Lc)) {
-                    double pm = wrap180(180.0 + carg(Lc) * (180.0 / M_PI));
-                    if (fabs(pm) < fabs(best_pm)) {
-                        best_pm = pm;
-                        out->phase_margin_deg = pm;
-                        out->w_gain_crossover = wc;
-                    }
-                }
-            }
-            /* Odd multiples of 180 between the two unwrapped phases. */
-            double ka = floor((ph[prev] - 180.0) / 360.0), kb = floor((ph[k] - 180.0) / 360.0);
-            if (ka != kb) {
-                double level = 180.0 + 360.0 * (ka > kb ? ka : kb);
-                double wc = refine_phase(plan, a, b, ph[prev], level);
-                double complex Lc;
-                if (loop_at(plan, wc, &Lc))
-                    consider_gain_margin(out, 1.0 / cabs(Lc), wc);
+            double ga = cabs(L[prev]) - 1.0;
+            if ((ga < 0.0 && gk > 0.0) || (ga > 0.0 && gk < 0.0))
+                consider_phase_margin(out, plan,
+                                      find_crossing(plan, CROSS_GAIN, a, ga, b, gk));
+            /* Odd multiples of 180 strictly between the two unwrapped phases. */
+            double lo = fmin(ph[prev], ph[k]), hi = fmax(ph[prev], ph[k]);
+            for (double j = ceil((lo - 180.0) / 360.0); 180.0 + 360.0 * j <= hi; j++) {
+                double level = 180.0 + 360.0 * j;
+                if (!(level > lo && level < hi))
+                    continue;
+                double sa = cimag(L[prev]) / cabs(L[prev]), sb = cimag(L[k]) / cabs(L[k]);
+                double wc;
+                if (sa == 0.0 || sb == 0.0)
+                    wc = sa == 0.0 ? a : b;
+                else if ((sa < 0.0 && sb > 0.0) || (sa > 0.0 && sb < 0.0))
+                    wc = find_crossing(plan, CROSS_PHASE, a, sa, b, sb);
+                else
+                    wc = refine_phase(plan, a, b, ph[prev], level);
+                consider_phase_crossover(out, plan, wc);
             }
         }
         prev = k;

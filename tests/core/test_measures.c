@@ -319,6 +319,112 @@ START_TEST(test_margins_at_zero_frequency)
 }
 END_TEST
 
+/* Regression (issue 19: Gm 2.0467 at 1.0116 rad/s was reported): MATLAB's margin example,
+ * L = 1/(s^3 + 2s^2 + s) = 1/(s(s+1)^2). In general for K/(s(s+a)^2),
+ *   L(jw) = K / (jw (a^2 - w^2 + 2ajw)) = K / (-2a w^2 + j w (a^2 - w^2)),
+ * so Im L = 0 (with Re L < 0) exactly at w = a, where L = -K/(2a^3): Gm = 2a^3/K. For a = 1,
+ * K = 1: Gm = 2 (6.0206 dB) at w = 1, MATLAB's documented answer. The gain crossover solves
+ * w^2 (a^2 + w^2)^2 = K^2; for a = K = 1 that is w^3 + w - 1 = 0, whose real root is
+ * (Cardano) cbrt(1/2 + sqrt(31/108)) + cbrt(1/2 - sqrt(31/108)) = 0.6823, and the phase there
+ * is -90 - 2 atan(w): PM = 90 - 2 atan(w) = 21.39 deg. w = a lies on the frequency grid for
+ * a = 1, 10, 0.01 (the crossing the old refinement missed) and between points for a = 2, 3.
+ * All are located to rounding: relative 1e-14. */
+START_TEST(test_margins_integrator_double_pole)
+{
+    const double cases[][2] = {{1.0, 1.0}, {2.0, 8.0}, {3.0, 5.0}, {10.0, 7.0}, {0.01, 1e-6}};
+    for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
+        double a = cases[c][0], K = cases[c][1];
+        core_ss sys;
+        util_ccf_ss((double[]){K}, 1, (double[]){1.0, 2.0 * a, a * a, 0.0}, 4, &sys);
+        core_margins mg;
+        ck_assert_int_eq(core_margins_compute(&sys, 0, 0, &mg), CORE_OK);
+        double gm = 2.0 * a * a * a / K;
+        ck_assert_double_eq_tol(mg.w_phase_crossover, a, 1e-14 * a);
+        ck_assert_double_eq_tol(mg.gain_margin, gm, 1e-14 * gm);
+        ck_assert_double_eq_tol(mg.gain_margin_db, 20.0 * log10(gm), 1e-13);
+        core_ss_free(&sys);
+    }
+    core_ss sys;
+    TF(&sys, P(1.0), P(1.0, 2.0, 1.0, 0.0));
+    core_margins mg;
+    ck_assert_int_eq(core_margins_compute(&sys, 0, 0, &mg), CORE_OK);
+    ck_assert_double_eq_tol(mg.gain_margin, 2.0, 1e-15);
+    ck_assert_double_eq_tol(mg.w_phase_crossover, 1.0, 1e-15);
+    double r = sqrt(31.0 / 108.0), wgc = cbrt(0.5 + r) + cbrt(0.5 - r);
+    ck_assert_double_eq_tol(wgc * wgc * wgc + wgc, 1.0, 1e-15);
+    ck_assert_double_eq_tol(mg.w_gain_crossover, wgc, 1e-15);
+    ck_assert_double_eq_tol(mg.phase_margin_deg, 90.0 - 2.0 * atan(wgc) * 180.0 / M_PI, 1e-12);
+    core_ss_free(&sys);
+}
+END_TEST
+
+/* Expected (closed form) for L = 1/(s(s+1)), to rounding: |L| = 1 where w^2 (w^2 + 1) = 1,
+ * w^2 = (sqrt(5) - 1)/2, w = 0.786151377757423; PM = 180 - 90 - atan(w) = 51.8273 deg. */
+START_TEST(test_margins_phase_margin_to_rounding)
+{
+    core_ss sys;
+    TF(&sys, P(1.0), P(1.0, 1.0, 0.0));
+    core_margins mg;
+    ck_assert_int_eq(core_margins_compute(&sys, 0, 0, &mg), CORE_OK);
+    double wgc = sqrt((sqrt(5.0) - 1.0) / 2.0);
+    ck_assert_double_eq_tol(mg.w_gain_crossover, wgc, 2e-16);
+    ck_assert_double_eq_tol(mg.phase_margin_deg, 90.0 - atan(wgc) * 180.0 / M_PI, 1e-13);
+    core_ss_free(&sys);
+}
+END_TEST
+
+/* Descending coefficients of gain * prod (s - r_k) into c (nr + 1 entries). */
+static void poly_from_real_roots(const double *r, int nr, double gain, double *c)
+{
+    c[0] = gain;
+    for (int k = 0; k < nr; k++) {
+        c[k + 1] = 0.0;
+        for (int i = k + 1; i > 0; i--)
+            c[i] -= r[k] * c[i - 1];
+    }
+}
+
+/* Regression (issue 19: Gm 179.41 at 0.0243 rad/s was reported). python-control's
+ * control/tests/margin_test.py, test_zmore_margin, system "example21" (Bavafi-Toosi, "A note
+ * on the gain and phase margin concepts", J. Control Syst. Eng. 3(1), 2015):
+ *   L = 0.002 (s+0.02)(s+0.05)(s+5)(s+10) / ((s-0.0005)(s+0.0001)(s+0.01)(s+0.2)(s+1)(s+100)^2)
+ * Its DC gain is 0.002 (0.02 0.05 5 10) / ((-0.0005)(0.0001)(0.01)(0.2)(1)(100^2)) = -100:
+ * phase 180 at w = 0, and MATLAB's rule (the margin nearest 0 dB over allmargin's list
+ * 0.01, 179.3, 2.28e4, ...) reports Gm = 0.01 at w = 0. The table there (rounded to 1e-4):
+ *   K = 1:    (Gm, PM, wpc, wgc) = (0.0100, -14.5640, 0,      0.0022)
+ *   K = 1000:                      (0.1793,  22.5215, 0.0243, 0.0630)
+ *   K = 5000:                      (4.5596,  21.2101, 0.4385, 0.1868)
+ * python-control's own Gm for K = 1000 is 0.1793 with atol 1e-2 (its allmargin gives 179.2931
+ * for K = 1); the root of Im L at 0.024341827853406862, found with scipy.optimize.brentq on
+ * the factored L (xtol 1e-16), has 1/|L| = 179.406126646324, so Gm = 0.179406 is used here. */
+START_TEST(test_margins_negative_dc_gain_example21)
+{
+    const double zeros[] = {-0.02, -0.05, -5.0, -10.0};
+    const double poles[] = {0.0005, -0.0001, -0.01, -0.2, -1.0, -100.0, -100.0};
+    const double expect[][5] = {{1.0, 0.0100, -14.5640, 0.0, 0.0022},
+                                {1000.0, 0.179406, 22.5215, 0.0243, 0.0630},
+                                {5000.0, 4.5596, 21.2101, 0.4385, 0.1868}};
+    for (int c = 0; c < 3; c++) {
+        double num[5], den[8];
+        poly_from_real_roots(zeros, 4, 0.002 * expect[c][0], num);
+        poly_from_real_roots(poles, 7, 1.0, den);
+        core_ss sys;
+        util_ccf_ss(num, 5, den, 8, &sys);
+        core_margins mg;
+        ck_assert_int_eq(core_margins_compute(&sys, 0, 0, &mg), CORE_OK);
+        ck_assert_double_eq_tol(mg.gain_margin, expect[c][1], 1e-4);
+        ck_assert_double_eq_tol(mg.phase_margin_deg, expect[c][2], 1e-4);
+        ck_assert_double_eq_tol(mg.w_phase_crossover, expect[c][3], 1e-4);
+        ck_assert_double_eq_tol(mg.w_gain_crossover, expect[c][4], 1e-4);
+        if (c == 0) {
+            ck_assert_double_eq(mg.w_phase_crossover, 0.0);
+            ck_assert_double_eq_tol(mg.gain_margin, 0.01, 1e-15);
+        }
+        core_ss_free(&sys);
+    }
+}
+END_TEST
+
 /* Expected: poles -1 -> stable; +1, 0 and +-j -> not; a static gain (n = 0) -> stable. */
 START_TEST(test_is_stable)
 {
@@ -356,6 +462,9 @@ static Suite *measures_suite(void)
     tcase_add_test(tc, test_margins_third_order);
     tcase_add_test(tc, test_margins_integrator_and_unstable);
     tcase_add_test(tc, test_margins_at_zero_frequency);
+    tcase_add_test(tc, test_margins_integrator_double_pole);
+    tcase_add_test(tc, test_margins_phase_margin_to_rounding);
+    tcase_add_test(tc, test_margins_negative_dc_gain_example21);
     tcase_add_test(tc, test_is_stable);
     suite_add_tcase(s, tc);
     return s;
