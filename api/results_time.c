@@ -84,13 +84,15 @@ static int run_timeresp(const api_call *call, const core_ctl *ctl, result *r, in
                 for (size_t k = 0; k < N && finite; k++)
                     finite = isfinite(y[ch * N + k]);
                 if (finite) {
-                    err = core_stepinfo_compute(y + ch * N, N, call->dt, yfinal, &si);
+                    /* From rest: yinit = 0 (MATLAB, python-control), not y[0] = D. */
+                    err = core_stepinfo_compute(y + ch * N, N, call->dt, 0.0, yfinal, &si);
                     if (err != CORE_OK)
                         return err;
                 } else {
                     /* an overflowing response has no step info */
                     si.rise_time = si.settling_time = si.settling_min = si.settling_max = NAN;
-                    si.overshoot = si.undershoot = si.peak = si.peak_time = NAN;
+                    si.overshoot = si.undershoot = NAN;
+                    si.peak = si.peak_time = INFINITY;
                     si.steady_state = yfinal;
                 }
                 res_key(r, "info");
@@ -107,7 +109,8 @@ static int run_timeresp(const api_call *call, const core_ctl *ctl, result *r, in
                 res_close_obj(r);
                 if (!stable) {
                     res_warn(r, "step info of %s is partly undefined (null): the model is not "
-                             "stable, so the response has no final value", label);
+                             "stable, so the response has no final value (peak and peak_time "
+                             "are infinite, as MATLAB's Inf)", label);
                 } else if (!isfinite(si.rise_time) || !isfinite(si.settling_time) ||
                            !isfinite(si.overshoot) || !isfinite(si.steady_state)) {
                     res_warn(r, "step info of %s is partly undefined (null): the response "

@@ -11,22 +11,27 @@
 #include "core/model.h"
 
 typedef struct core_stepinfo {
-    double rise_time;      /* 10% -> 90% of the way from y[0] to yfinal, interpolated */
-    double settling_time;  /* last time |y - yfinal| leaves 2% of |yfinal - y[0]|, interp. */
+    double rise_time;      /* 10% -> 90% of the way from yinit to yfinal, interpolated */
+    double settling_time;  /* last time |y - yfinal| leaves 2% of |yfinal - yinit|, interp. */
     double settling_min;   /* min of y after the rise (from the 90% crossing on) */
     double settling_max;   /* max of y after the rise */
-    double overshoot;      /* percent: 100 (max y - yfinal) / |yfinal - y0|, >= 0 */
-    double undershoot;     /* percent: 100 (-min (y-y0) sign) / |yfinal - y0|, >= 0 */
-    double peak;           /* max |y| */
-    double peak_time;      /* time of the peak */
+    double overshoot;      /* percent: 100 (max y - yfinal) / |yfinal - yinit|, >= 0 */
+    double undershoot;     /* percent: 100 (-min (y - yinit) sign) / |yfinal - yinit|, >= 0 */
+    double peak;           /* max |y|; INFINITY without a final value */
+    double peak_time;      /* time of the peak; INFINITY without a final value */
     double steady_state;   /* yfinal */
 } core_stepinfo;
 
-/* stepinfo of the response y[0..n-1] at t_k = k*dt given its final value yfinal (the dcgain
- * for a stable model). NAN fields when undefined (yfinal not finite, or the response never
- * reaches a threshold within the samples). CORE_EINVAL when n < 2, dt is not finite and
- * positive, or a sample is not finite (or y, out NULL). */
-int core_stepinfo_compute(const double *y, size_t n, double dt, double yfinal,
+/* stepinfo of the response y[0..n-1] at t_k = k*dt, measured from the initial value yinit
+ * (0 for the step response of a model, as MATLAB and python-control do, even when y[0] = D
+ * is not 0) to the final value yfinal (the dcgain for a stable model; not finite for an
+ * unstable one). Without a final value every field is NAN except peak and peak_time,
+ * INFINITY (MATLAB's Inf). NAN fields also when yfinal = yinit, or when the response never
+ * reaches a threshold within the samples. A constant response y = yfinal != yinit (a static
+ * gain) has rise and settling time 0 and overshoot and undershoot 0, as MATLAB gives.
+ * CORE_EINVAL when n < 2, dt is not finite and positive, yinit or a sample is not finite (or
+ * y, out NULL). */
+int core_stepinfo_compute(const double *y, size_t n, double dt, double yinit, double yfinal,
                           core_stepinfo *out);
 
 typedef struct core_damp_entry {

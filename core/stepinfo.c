@@ -1,13 +1,18 @@
 /* stepinfo of a sampled step response, with MATLAB's documented definitions (DOMAIN.md).
- * With y0 = y[0], dy = yfinal - y0 and s = sign(dy), the response is read in the normalized
- * form e_k = s (y_k - y0) / |dy| (0 at the start, 1 at the final value):
+ * With the initial value yinit (0 for the step response of a model at rest, as MATLAB and
+ * python-control take it, whatever y[0] is), dy = yfinal - yinit and s = sign(dy), the
+ * response is read in the normalized form e_k = s (y_k - yinit) / |dy| (0 at the initial
+ * value, 1 at the final value):
  *  - rise time: from the last 10% crossing before the first sample at or above 90% to that
- *    90% crossing, both times linearly interpolated between the neighbouring samples;
+ *    90% crossing, both times linearly interpolated between the neighbouring samples; 0 when
+ *    the first sample is already at or above 90% (a static gain);
  *  - settling time: the time where |y - yfinal| falls for the last time to 2% of |dy|,
- *    interpolated between the last sample outside the band and the next one;
+ *    interpolated between the last sample outside the band and the next one; 0 when no
+ *    sample is outside;
  *  - settling min/max: over the samples from the first one at or above 90% on;
  *  - overshoot 100 max(0, max e - 1), undershoot 100 max(0, -min e), in percent;
- *  - peak: max |y| over the samples and the time of its first occurrence. */
+ *  - peak: max |y| over the samples and the time of its first occurrence; INFINITY for both
+ *    when there is no final value (MATLAB's Inf for an unstable model). */
 #include "core/measures.h"
 
 #include <math.h>
@@ -25,10 +30,10 @@ static double cross_time(const double *v, size_t k, double dt, double level, dou
     return ((double)k + frac) * dt;
 }
 
-int core_stepinfo_compute(const double *y, size_t n, double dt, double yfinal,
+int core_stepinfo_compute(const double *y, size_t n, double dt, double yinit, double yfinal,
                           core_stepinfo *out)
 {
-    if (y == NULL || out == NULL || n < 2 || !isfinite(dt) || dt <= 0.0)
+    if (y == NULL || out == NULL || n < 2 || !isfinite(dt) || dt <= 0.0 || !isfinite(yinit))
         return CORE_EINVAL;
     for (size_t k = 0; k < n; k++)
         if (!isfinite(y[k]))
@@ -49,8 +54,13 @@ int core_stepinfo_compute(const double *y, size_t n, double dt, double yfinal,
     out->peak = fabs(y[ipeak]);
     out->peak_time = (double)ipeak * dt;
 
-    double y0 = y[0], dy = yfinal - y0;
-    if (!isfinite(yfinal) || dy == 0.0)
+    if (!isfinite(yfinal)) {
+        out->peak = INFINITY;
+        out->peak_time = INFINITY;
+        return CORE_OK;
+    }
+    double y0 = yinit, dy = yfinal - y0;
+    if (dy == 0.0)
         return CORE_OK;
     double s = dy > 0.0 ? 1.0 : -1.0, span = fabs(dy);
 
@@ -71,7 +81,9 @@ int core_stepinfo_compute(const double *y, size_t n, double dt, double yfinal,
             ihigh = k;
             break;
         }
-    if (ihigh < n && ihigh > 0) {
+    if (ihigh == 0) {
+        out->rise_time = 0.0;
+    } else if (ihigh < n) {
         size_t ilow = 0;
         for (size_t k = ihigh; k-- > 0;)
             if (s * (y[k] - y0) / span < 0.1) {
@@ -81,6 +93,8 @@ int core_stepinfo_compute(const double *y, size_t n, double dt, double yfinal,
         double t10 = cross_time(y, ilow, dt, 0.1, s / span, y0);
         double t90 = cross_time(y, ihigh - 1, dt, 0.9, s / span, y0);
         out->rise_time = t90 - t10;
+    }
+    if (ihigh < n) {
         double lo = INFINITY, hi = -INFINITY;
         for (size_t k = ihigh; k < n; k++) {
             lo = fmin(lo, y[k]);

@@ -257,6 +257,49 @@ START_TEST(step_info_first_order)
 }
 END_TEST
 
+START_TEST(step_info_from_rest)
+{
+    /* Regression (issue 19): stepinfo of a model is measured from yinit = 0 (MATLAB,
+     * python-control), not from y(0) = D. (1 - s)/(1 + s) steps as 1 - 2 e^-t from -1:
+     * settling (2% of |1 - 0|) at 2 e^-t = 0.02, t = ln 100 = 4.60517 s (was ln 50, 3.912),
+     * undershoot 100 % (was 0), rise ln 9 (closed forms). */
+    json_t *r = api_test_ok("step", "{\"system\": {\"tf\": {\"num\": [-1, 1], \"den\": [1, 1]}}, "
+                                    "\"t\": {\"stop\": 10, \"dt\": 0.001}}");
+    ck_assert_double_eq_tol(api_test_num(r, "/channels/0/info/settling_time"), log(100.0),
+                            1e-4);
+    ck_assert_double_eq_tol(api_test_num(r, "/channels/0/info/undershoot"), 100.0, 1e-9);
+    ck_assert_double_eq_tol(api_test_num(r, "/channels/0/info/rise_time"), log(9.0), 1e-4);
+    json_decref(r);
+
+    /* A static gain -2: MATLAB's and python-control's stepinfo give rise and settling time
+     * 0, overshoot and undershoot 0, peak |K| = 2 at t = 0, settling min = max = K; no nulls,
+     * so no warning. */
+    r = api_test_ok("step", "{\"system\": {\"gain\": -2}}");
+    ck_assert_double_eq(api_test_num(r, "/channels/0/info/rise_time"), 0.0);
+    ck_assert_double_eq(api_test_num(r, "/channels/0/info/settling_time"), 0.0);
+    ck_assert_double_eq(api_test_num(r, "/channels/0/info/overshoot"), 0.0);
+    ck_assert_double_eq(api_test_num(r, "/channels/0/info/undershoot"), 0.0);
+    ck_assert_double_eq(api_test_num(r, "/channels/0/info/settling_min"), -2.0);
+    ck_assert_double_eq(api_test_num(r, "/channels/0/info/settling_max"), -2.0);
+    ck_assert_double_eq(api_test_num(r, "/channels/0/info/peak"), 2.0);
+    ck_assert_double_eq(api_test_num(r, "/channels/0/info/peak_time"), 0.0);
+    ck_assert_double_eq(api_test_num(r, "/channels/0/info/steady_state"), -2.0);
+    ck_assert_ptr_null(json_object_get(r, "warnings"));
+    json_decref(r);
+
+    /* 1/(s(s+1)) is unbounded: MATLAB's stepinfo documentation gives NaN for every field of
+     * an unstable system except Peak and PeakTime, which are Inf; all print as null, with a
+     * warning. */
+    r = api_test_ok("step", "{\"system\": {\"tf\": {\"num\": [1], \"den\": [1, 1, 0]}}}");
+    ck_assert(json_is_null(api_test_at(r, "/channels/0/info/peak")));
+    ck_assert(json_is_null(api_test_at(r, "/channels/0/info/peak_time")));
+    ck_assert(json_is_null(api_test_at(r, "/channels/0/info/settling_time")));
+    ck_assert(json_is_null(api_test_at(r, "/channels/0/info/steady_state")));
+    ck_assert_uint_eq(json_array_size(json_object_get(r, "warnings")), 1);
+    json_decref(r);
+}
+END_TEST
+
 START_TEST(step_unstable_overflow)
 {
     /* 1/(s - 1) over 1000 s: e^t - 1 overflows past t = 709.78 (ln DBL_MAX), so y[710] is
@@ -770,6 +813,7 @@ static Suite *results_suite(void)
     tcase_add_test(tc, select_system);
     tcase_add_test(tc, step_first_order);
     tcase_add_test(tc, step_info_first_order);
+    tcase_add_test(tc, step_info_from_rest);
     tcase_add_test(tc, step_unstable_overflow);
     tcase_add_test(tc, impulse_first_order);
     tcase_add_test(tc, step_auto_grid);

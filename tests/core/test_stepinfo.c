@@ -27,7 +27,7 @@ START_TEST(test_matlab_documentation_example)
     ck_assert_int_eq(core_step(&sys, NT, dt, y, NULL), CORE_OK);
     core_stepinfo si;
     /* yfinal: the DC gain 5/2. */
-    ck_assert_int_eq(core_stepinfo_compute(y, NT, dt, 2.5, &si), CORE_OK);
+    ck_assert_int_eq(core_stepinfo_compute(y, NT, dt, 0.0, 2.5, &si), CORE_OK);
     ck_assert_double_eq_tol(si.rise_time, 3.8456, 5e-3);
     ck_assert_double_eq_tol(si.settling_time, 27.9762, 5e-3);
     ck_assert_double_eq_tol(si.settling_min, 2.0689, 1e-3);
@@ -60,7 +60,7 @@ START_TEST(test_first_order_closed_form)
         for (int k = 0; k < NT; k++)
             y[k] = a * (1.0 - exp(-k * dt));
         core_stepinfo si;
-        ck_assert_int_eq(core_stepinfo_compute(y, NT, dt, a, &si), CORE_OK);
+        ck_assert_int_eq(core_stepinfo_compute(y, NT, dt, 0.0, a, &si), CORE_OK);
         ck_assert_double_eq_tol(si.rise_time, log(9.0), 1e-4);
         ck_assert_double_eq_tol(si.settling_time, log(50.0), 1e-4);
         ck_assert_double_eq_tol(si.overshoot, 0.0, 1e-12);
@@ -89,7 +89,7 @@ START_TEST(test_second_order_peak)
     double *y = malloc(NT * sizeof *y);
     ck_assert_int_eq(core_step(&sys, NT, dt, y, NULL), CORE_OK);
     core_stepinfo si;
-    ck_assert_int_eq(core_stepinfo_compute(y, NT, dt, 1.0, &si), CORE_OK);
+    ck_assert_int_eq(core_stepinfo_compute(y, NT, dt, 0.0, 1.0, &si), CORE_OK);
     double os = exp(-zeta * M_PI / sqrt(1.0 - zeta * zeta));
     ck_assert_double_eq_tol(si.overshoot, 100.0 * os, 1e-4);
     ck_assert_double_eq_tol(si.peak, 1.0 + os, 1e-6);
@@ -114,7 +114,7 @@ START_TEST(test_nonminimum_phase_undershoot)
         y[k] = 1.0 - exp(-t) - 2.0 * t * exp(-t);
     }
     core_stepinfo si;
-    ck_assert_int_eq(core_stepinfo_compute(y, NT, dt, 1.0, &si), CORE_OK);
+    ck_assert_int_eq(core_stepinfo_compute(y, NT, dt, 0.0, 1.0, &si), CORE_OK);
     ck_assert_double_eq_tol(si.undershoot, 100.0 * (2.0 * exp(-0.5) - 1.0), 1e-6);
     ck_assert_double_eq_tol(si.overshoot, 0.0, 1e-12);
     free(y);
@@ -123,7 +123,10 @@ END_TEST
 
 /* Expected: thresholds never reached give NAN (measures.h): y = 1 - e^{-t} over 1 s with
  * yfinal 1 never reaches 90% (1 - e^{-1} = 0.63) and is still outside the 2% band at the end;
- * an infinite yfinal leaves everything but the peak NAN; n < 2 and dt <= 0 are CORE_EINVAL. */
+ * no final value (an unstable model) gives NAN everywhere but in peak and peak_time, which are
+ * INFINITY (MATLAB stepinfo documentation: "If sys is unstable, then all step-response
+ * characteristics are NaN, except for Peak and PeakTime, which are Inf"); n < 2, dt <= 0 and
+ * a non-finite yinit are CORE_EINVAL. */
 START_TEST(test_undefined_and_errors)
 {
     enum { NT = 101 };
@@ -131,18 +134,75 @@ START_TEST(test_undefined_and_errors)
     for (int k = 0; k < NT; k++)
         y[k] = 1.0 - exp(-0.01 * k);
     core_stepinfo si;
-    ck_assert_int_eq(core_stepinfo_compute(y, NT, 0.01, 1.0, &si), CORE_OK);
+    ck_assert_int_eq(core_stepinfo_compute(y, NT, 0.01, 0.0, 1.0, &si), CORE_OK);
     ck_assert(isnan(si.rise_time));
     ck_assert(isnan(si.settling_time));
     ck_assert(isnan(si.settling_min));
     ck_assert_double_eq_tol(si.peak, 1.0 - exp(-1.0), 1e-12);
-    ck_assert_int_eq(core_stepinfo_compute(y, NT, 0.01, INFINITY, &si), CORE_OK);
+    ck_assert_int_eq(core_stepinfo_compute(y, NT, 0.01, 0.0, INFINITY, &si), CORE_OK);
     ck_assert(isnan(si.rise_time) && isnan(si.settling_time) && isnan(si.overshoot));
     ck_assert(isnan(si.undershoot) && isnan(si.settling_max));
-    ck_assert_double_eq_tol(si.peak_time, 1.0, 1e-12);
-    ck_assert_int_eq(core_stepinfo_compute(y, 1, 0.01, 1.0, &si), CORE_EINVAL);
-    ck_assert_int_eq(core_stepinfo_compute(y, NT, 0.0, 1.0, &si), CORE_EINVAL);
-    ck_assert_int_eq(core_stepinfo_compute(y, NT, -1.0, 1.0, &si), CORE_EINVAL);
+    ck_assert(isinf(si.peak) && si.peak > 0.0 && isinf(si.peak_time) && si.peak_time > 0.0);
+    ck_assert_int_eq(core_stepinfo_compute(y, NT, 0.01, 0.0, NAN, &si), CORE_OK);
+    ck_assert(isinf(si.peak) && isinf(si.peak_time) && isnan(si.settling_min));
+    ck_assert_int_eq(core_stepinfo_compute(y, NT, 0.01, NAN, 1.0, &si), CORE_EINVAL);
+    ck_assert_int_eq(core_stepinfo_compute(y, 1, 0.01, 0.0, 1.0, &si), CORE_EINVAL);
+    ck_assert_int_eq(core_stepinfo_compute(y, NT, 0.0, 0.0, 1.0, &si), CORE_EINVAL);
+    ck_assert_int_eq(core_stepinfo_compute(y, NT, -1.0, 0.0, 1.0, &si), CORE_EINVAL);
+}
+END_TEST
+
+/* Regression (issue 19: settling 3.912 s and undershoot 0 were reported, measured from
+ * y(0) = -1). (1 - s)/(s + 1) has the step response y = 1 - 2 e^{-t}, y(0) = D = -1, and
+ * MATLAB and python-control measure from yinit = 0 (python-control's step_info takes its
+ * thresholds as fractions of the final value). Closed forms: settling when 2 e^{-t} = 0.02 |1 -
+ * 0|, t = ln 100 = 4.605170; the minimum -1 at t = 0 is 100 % of |yfinal - yinit| below 0:
+ * undershoot 100 %; 10 % at t = ln(2/0.9), 90 % at ln 20, rise time ln 9 = 2.197225 s; no
+ * overshoot; peak |y| = 1 at t = 0 (the first occurrence; y tends to 1 from below).
+ * Sampled at 1e-3 s, the interpolated crossings are within 1e-6 s. */
+START_TEST(test_measured_from_rest_not_from_y0)
+{
+    enum { NT = 10001 };
+    const double dt = 1e-3;
+    double *y = malloc(NT * sizeof *y);
+    for (int k = 0; k < NT; k++)
+        y[k] = 1.0 - 2.0 * exp(-k * dt);
+    core_stepinfo si;
+    ck_assert_int_eq(core_stepinfo_compute(y, NT, dt, 0.0, 1.0, &si), CORE_OK);
+    ck_assert_double_eq_tol(si.settling_time, log(100.0), 1e-6);
+    ck_assert_double_eq_tol(si.undershoot, 100.0, 1e-12);
+    ck_assert_double_eq_tol(si.rise_time, log(9.0), 1e-6);
+    ck_assert_double_eq_tol(si.overshoot, 0.0, 1e-12);
+    ck_assert_double_eq_tol(si.peak, 1.0, 1e-12);
+    ck_assert_double_eq(si.peak_time, 0.0);
+    free(y);
+}
+END_TEST
+
+/* A static gain K: the step response is K from t = 0 on. MATLAB (stepinfo of a static gain)
+ * and python-control (step_info: both rise thresholds are first met at index 0, no sample is
+ * outside the settling band, settled at T[0]) give rise time 0, settling time 0, settling
+ * min = max = K, overshoot 0, undershoot 0, peak |K| at t = 0, steady state K. */
+START_TEST(test_static_gain)
+{
+    enum { NT = 11 };
+    const double gains[] = {3.0, -2.0};
+    for (int g = 0; g < 2; g++) {
+        double y[NT];
+        for (int k = 0; k < NT; k++)
+            y[k] = gains[g];
+        core_stepinfo si;
+        ck_assert_int_eq(core_stepinfo_compute(y, NT, 0.1, 0.0, gains[g], &si), CORE_OK);
+        ck_assert_double_eq(si.rise_time, 0.0);
+        ck_assert_double_eq(si.settling_time, 0.0);
+        ck_assert_double_eq(si.settling_min, gains[g]);
+        ck_assert_double_eq(si.settling_max, gains[g]);
+        ck_assert_double_eq(si.overshoot, 0.0);
+        ck_assert_double_eq(si.undershoot, 0.0);
+        ck_assert_double_eq(si.peak, fabs(gains[g]));
+        ck_assert_double_eq(si.peak_time, 0.0);
+        ck_assert_double_eq(si.steady_state, gains[g]);
+    }
 }
 END_TEST
 
@@ -155,6 +215,8 @@ static Suite *stepinfo_suite(void)
     tcase_add_test(tc, test_second_order_peak);
     tcase_add_test(tc, test_nonminimum_phase_undershoot);
     tcase_add_test(tc, test_undefined_and_errors);
+    tcase_add_test(tc, test_measured_from_rest_not_from_y0);
+    tcase_add_test(tc, test_static_gain);
     suite_add_tcase(s, tc);
     return s;
 }
