@@ -5,6 +5,8 @@
 
 #include <assert.h>
 #include <complex.h>
+#include <float.h>
+#include <lapacke.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -324,9 +326,114 @@ int core_impulse(const core_ss *sys, size_t nt, double dt, double *y, const core
     return channel_responses(sys, nt, dt, 1, y, ctl);
 }
 
-/* Automatic grid. The rule, with r = |Re p|, w = |Im p| and s = max(1, max |p|):
- *  - integrators: |p| <= 1e-9 s; oscillatory: w > 1e-9 s; the rest have a decay rate r
- *    (or growth rate when Re p > 0) when r > 1e-9 s.
+/* Which modes matter in the responses (python-control's idea, gh-440, for its default time
+ * vector): with A = sum_j v_j lambda_j u_j^H / (u_j^H v_j) (right and left eigenvectors,
+ * each of unit norm), mode j adds R_j e^{lambda_j t} to the impulse response of channel
+ * (i, k), R_j = (C v_j)_i (u_j^H B)_k / (u_j^H v_j), and R_j / lambda_j (e^{lambda_j t} - 1)
+ * to its step response. A mode matters when, in some channel, |R_j| or |R_j / lambda_j| is
+ * above REL_MODE (0.1 %, the level the span lets every mode decay to) of the largest such
+ * size among that channel's modes (a channel whose modes are all below 1e-9 of the largest
+ * over all channels is left out), or when its eigenvalue is ill-conditioned
+ * (|u_j^H v_j| < sqrt(eps): a repeated or nearly repeated pole, whose modal sizes mean
+ * nothing). A pair of complex modes counts twice, as the two halves of one real mode.
+ * relevant[j] gets 1 or 0, lambda[j] the eigenvalue. CORE_ENOMEM, CORE_ENUMERIC. */
+#define REL_MODE 1e-3
+
+static int relevant_modes(const core_ss *sys, double complex *lambda, int *relevant)
+{
+    int n = sys->n, m = sys->m, p = sys->p;
+    size_t nn = (size_t)n * (size_t)n;
+    /* a, vl, vr (n*n each), wr, wi (n each), then the sizes (2 per mode and channel) */
+    size_t nch = (size_t)p * (size_t)m;
+    double *mem = malloc((3 * nn + 2 * (size_t)n + 2 * (size_t)n * nch) * sizeof *mem);
+    double complex *cv = malloc(((size_t)p + (size_t)m) * sizeof *cv);
+    int err = CORE_ENOMEM;
+    if (mem == NULL || cv == NULL)
+        goto free_mem;
+    double *a = mem, *vl = a + nn, *vr = vl + nn, *wr = vr + nn, *wi = wr + n;
+    double *size = wi + n; /* size[(j * nch + c) * 2 + {0: impulse, 1: step}] */
+    double complex *ub = cv + p;
+    memcpy(a, sys->A, nn * sizeof *a);
+    err = CORE_ENUMERIC;
+    if (LAPACKE_dgeev(LAPACK_ROW_MAJOR, 'V', 'V', n, a, n, wr, wi, vl, n, vr, n) != 0)
+        goto free_mem;
+    double biggest = 0.0;
+    for (int j = 0; j < n; j++) {
+        /* Column j of vr / vl is the vector of a real eigenvalue; a complex pair comes as
+         * (j, j+1) with wi[j] > 0, the vectors of lambda_j being col j + i col j+1 and those
+         * of lambda_{j+1} their conjugates, which have the same sizes (C, B are real). jr is
+         * the first column of the pair. */
+        int pair = wi[j] != 0.0, jr = wi[j] < 0.0 ? j - 1 : j;
+        lambda[j] = CMPLX(wr[j], wi[j]);
+        double complex d = 0.0;
+        double nv = 0.0, nu = 0.0;
+        for (int r = 0; r < n; r++) {
+            double complex vj = pair ? CMPLX(vr[(size_t)r * n + jr], vr[(size_t)r * n + jr + 1])
+                                     : vr[(size_t)r * n + j];
+            double complex uj = pair ? CMPLX(vl[(size_t)r * n + jr], vl[(size_t)r * n + jr + 1])
+                                     : vl[(size_t)r * n + j];
+            d += conj(uj) * vj;
+            nv += creal(vj) * creal(vj) + cimag(vj) * cimag(vj);
+            nu += creal(uj) * creal(uj) + cimag(uj) * cimag(uj);
+        }
+        for (int i = 0; i < p; i++) {
+            double complex acc = 0.0;
+            for (int r = 0; r < n; r++) {
+                double complex vj = pair
+                    ? CMPLX(vr[(size_t)r * n + jr], vr[(size_t)r * n + jr + 1])
+                    : vr[(size_t)r * n + j];
+                acc += sys->C[(size_t)i * n + r] * vj;
+            }
+            cv[i] = acc;
+        }
+        for (int k = 0; k < m; k++) {
+            double complex acc = 0.0;
+            for (int r = 0; r < n; r++) {
+                double complex uj = pair
+                    ? CMPLX(vl[(size_t)r * n + jr], vl[(size_t)r * n + jr + 1])
+                    : vl[(size_t)r * n + j];
+                acc += conj(uj) * sys->B[(size_t)r * m + k];
+            }
+            ub[k] = acc;
+        }
+        double cond = cabs(d) / sqrt(nv * nu); /* |u^H v| of the unit vectors */
+        relevant[j] = !(cond >= sqrt(DBL_EPSILON));
+        double scale = (pair ? 2.0 : 1.0) / (cond > 0.0 ? cabs(d) : 1.0);
+        double mag = cabs(lambda[j]);
+        for (int i = 0; i < p; i++)
+            for (int k = 0; k < m; k++) {
+                double r = cabs(cv[i]) * cabs(ub[k]) * scale;
+                size_t c = (size_t)i * m + k;
+                size[((size_t)j * nch + c) * 2] = r;
+                size[((size_t)j * nch + c) * 2 + 1] = mag > 0.0 ? r / mag : 0.0;
+                biggest = fmax(biggest, fmax(r, mag > 0.0 ? r / mag : 0.0));
+            }
+    }
+    for (size_t c = 0; c < nch; c++)
+        for (int kind = 0; kind < 2; kind++) {
+            double top = 0.0;
+            for (int j = 0; j < n; j++)
+                top = fmax(top, size[((size_t)j * nch + c) * 2 + kind]);
+            if (!(top > 1e-9 * biggest))
+                continue;
+            for (int j = 0; j < n; j++)
+                if (size[((size_t)j * nch + c) * 2 + kind] > REL_MODE * top)
+                    relevant[j] = 1;
+        }
+    if (!(biggest > 0.0)) /* no mode reaches any output: keep them all */
+        for (int j = 0; j < n; j++)
+            relevant[j] = 1;
+    err = CORE_OK;
+free_mem:
+    free(mem);
+    free(cv);
+    return err;
+}
+
+/* Automatic grid. The rule, over the modes that matter (relevant_modes), with r = |Re p|,
+ * w = |Im p| and s = max(1, max |p|) over all poles:
+ *  - integrators: |p| <= 1e-9 s (always counted); oscillatory: w > 1e-9 s; the rest have a
+ *    decay rate r (or growth rate when Re p > 0) when r > 1e-9 s.
  *  - stop = max over poles with a rate of ln(1000) / r (decay to 0.1%, or growth by 1000),
  *    and at least 5 periods 2 pi / w of the slowest oscillatory mode.
  *  - integrators stretch it: stop *= 2 (only integrators, or n == 0: stop = 10 s).
@@ -341,13 +448,15 @@ int core_time_auto(const core_ss *sys, size_t max_points, double *stop, double *
         return CORE_EINVAL;
     int n = sys->n;
     double complex *poles = NULL;
+    int *relevant = NULL;
     if (n > 0) {
         poles = malloc((size_t)n * sizeof *poles);
-        if (poles == NULL)
-            return CORE_ENOMEM;
-        int err = core_ss_poles(sys, poles);
+        relevant = malloc((size_t)n * sizeof *relevant);
+        int err = poles == NULL || relevant == NULL ? CORE_ENOMEM
+                                                    : relevant_modes(sys, poles, relevant);
         if (err != CORE_OK) {
             free(poles);
+            free(relevant);
             return err;
         }
     }
@@ -364,6 +473,8 @@ int core_time_auto(const core_ss *sys, size_t max_points, double *stop, double *
             integrators = 1;
             continue;
         }
+        if (!relevant[k])
+            continue;
         if (r > tol) {
             t_stop = fmax(t_stop, log(1000.0) / r);
             t_step = fmin(t_step, 1.0 / (20.0 * r));
@@ -375,6 +486,7 @@ int core_time_auto(const core_ss *sys, size_t max_points, double *stop, double *
         }
     }
     free(poles);
+    free(relevant);
     double h;
     if (t_stop == 0.0) {
         t_stop = 10.0;

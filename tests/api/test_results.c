@@ -339,6 +339,21 @@ START_TEST(step_auto_grid)
 }
 END_TEST
 
+START_TEST(step_auto_grid_fast_mode)
+{
+    /* Regression (issue 19, python-control gh-440): (1.067e5 s + 5.791e4)/(10.67 s^2 +
+     * 1.067e5 s + 5.791e4) is 1/(1e-4 s + 1) but for a pole-zero pair at -0.5428 whose step
+     * amplitude is 5e-5. Its rise time is ln 9 / 9999.457 = 2.1973e-4 s (first order, the
+     * pair's 5e-5 is far below the 0.1 % tolerance); with the old span, set by the cancelled
+     * slow pole, the samples were 6.4e-4 s apart and the rise time came out 5.1e-4 s. */
+    json_t *r = api_test_ok("step", "{\"system\": {\"tf\": {\"num\": [1.067e5, 5.791e4], "
+                                    "\"den\": [10.67, 1.067e5, 5.791e4]}}}");
+    ck_assert_double_eq_tol(api_test_num(r, "/channels/0/info/rise_time"),
+                            log(9.0) / 9999.457233895697, 1e-3 * 2.1973e-4);
+    json_decref(r);
+}
+END_TEST
+
 /* Compares the array at pointer with a fixture, relative tolerance rtol. */
 static void check_array(json_t *r, const char *pointer, const char *fixture, double rtol)
 {
@@ -817,6 +832,7 @@ static Suite *results_suite(void)
     tcase_add_test(tc, step_unstable_overflow);
     tcase_add_test(tc, impulse_first_order);
     tcase_add_test(tc, step_auto_grid);
+    tcase_add_test(tc, step_auto_grid_fast_mode);
     tcase_add_test(tc, lsim_noise_matches_scipy);
     tcase_add_test(tc, lsim_two_inputs_rows);
     tcase_add_test(tc, lsim_sine_steady_state);

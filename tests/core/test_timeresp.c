@@ -394,6 +394,35 @@ START_TEST(test_time_auto_rule)
 }
 END_TEST
 
+/* Regression (issue 19; python-control gh-440, fixed there in gh-454 by weighing the modes
+ * by their residues): H = (1.067e5 s + 5.791e4)/(10.67 s^2 + 1.067e5 s + 5.791e4) has poles
+ * p1 = -0.542766 and p2 = -9999.457 and a zero at -0.542737 that nearly cancels p1. The step
+ * amplitudes R/p of the modes (R = lim (s - p) H(s), H = 1e4 (s - z)/((s - p1)(s - p2))):
+ * 1e4 (p1 - z)/((p1 - p2) p1) = 5.4e-5 for p1 and ~1 for p2; the impulse residues 2.9e-5
+ * and ~1e4. The slow mode is below 0.1 % of the fast one in both, so it does not set the
+ * span: stop = ln 1000/|p2| = 6.9081e-4 s and dt = stop/500 (the rule above by hand, with
+ * p2 only). Before: stop = ln 1000/|p1| = 12.73 s, 20001 samples 6.4e-4 s apart, coarser
+ * than the rise time ln 9/|p2| = 2.2e-4 s. Modes that matter are kept: a pole-zero pair
+ * that does not nearly cancel, 100 (s + 0.5)/((s + 1)(s + 100)), keeps its slow pole, whose
+ * step amplitude 100 (0.5 / 99) / 1 = 0.505 is half the response: stop = ln 1000 (rounded
+ * up to whole steps). */
+START_TEST(test_time_auto_ignores_cancelled_mode)
+{
+    double stop, dt;
+    const double num[] = {1.067e5, 5.791e4}, den[] = {10.67, 1.067e5, 5.791e4};
+    auto_grid(num, 2, den, 3, 20001, &stop, &dt);
+    double b = 1.067e5 / 10.67, c = 5.791e4 / 10.67;
+    double p2 = -(b + sqrt(b * b - 4.0 * c)) / 2.0; /* the fast root, no cancellation */
+    ck_assert_double_eq_tol(stop, log(1000.0) / -p2, 1e-12);
+    ck_assert_double_eq_tol(dt, log(1000.0) / -p2 / 500.0, 1e-15);
+
+    const double num2[] = {100.0, 50.0}, den2[] = {1.0, 101.0, 100.0};
+    auto_grid(num2, 2, den2, 3, 200000, &stop, &dt);
+    ck_assert_double_eq_tol(dt, 1.0 / 2000.0, 1e-15); /* 1/(20 r) of the pole at -100 */
+    ck_assert_double_eq_tol(stop, ceil(log(1000.0) / dt) * dt, 1e-12);
+}
+END_TEST
+
 static Suite *timeresp_suite(void)
 {
     Suite *s = suite_create("timeresp");
@@ -410,6 +439,7 @@ static Suite *timeresp_suite(void)
     tcase_add_test(tc, test_errors);
     tcase_add_test(tc, test_cancel);
     tcase_add_test(tc, test_time_auto_rule);
+    tcase_add_test(tc, test_time_auto_ignores_cancelled_mode);
     suite_add_tcase(s, tc);
     return s;
 }
