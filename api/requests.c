@@ -53,7 +53,8 @@ const api_field api_fields_psd[] = {
     {"nperseg", T_INT, 0, "Data form: segment length (default min(256, n); n for "
                           "periodogram)."},
     {"noverlap", T_INT, 0, "Data form: overlap (default nperseg/2; 0 for periodogram)."},
-    {"nfft", T_INT, 0, "Data form: FFT length (default nperseg)."},
+    {"nfft", T_INT, 0, "Data form: FFT length (default nperseg; for the periodogram a shorter "
+                       "one uses the first nfft samples, as scipy does)."},
     {"window", T_STR, 0, "Data form: hann (default; boxcar for periodogram), hamming, "
                          "blackman, boxcar, bartlett, flattop, triang."},
     {"detrend", T_STR | T_BOOL, 0, "Data form: \"constant\" (default), \"linear\" or false."},
@@ -449,11 +450,19 @@ static int parse_psd_data(vctx *c, json_t *req, api_call *call)
             return -1;
         o->noverlap = (size_t)noverlap;
     }
-    bad |= vc_count(c, req, "nfft", "", (double)o->nperseg, (double)c->lim->max_points,
-                    (double)o->nperseg, &nfft);
+    /* Welch: nfft >= nperseg (scipy raises otherwise). The periodogram takes any nfft >= 1
+     * as scipy.signal.periodogram does: a longer one zero-pads the whole signal, a shorter one
+     * uses the first nfft samples (one segment of nfft). */
+    bad |= vc_count(c, req, "nfft", "", method == 1 ? 1.0 : (double)o->nperseg,
+                    (double)c->lim->max_points, (double)o->nperseg, &nfft);
     if (bad)
         return -1;
     o->nfft = (size_t)nfft;
+    if (method == 1 && o->nfft < n) {
+        o->nperseg = o->nfft;
+        call->nsignal = o->nfft;
+        n = o->nfft;
+    }
     call->psd_data = 1;
     call->cost = 2.0 * (double)core_welch_nfreq(o->nfft) + (double)n;
     return 0;

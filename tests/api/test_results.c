@@ -512,6 +512,31 @@ START_TEST(psd_periodogram_variance)
 }
 END_TEST
 
+START_TEST(psd_periodogram_short_nfft)
+{
+    /* Regression (issue 19: nfft < len(signal) was refused with 422). scipy.signal.periodogram
+     * with nfft = 300 of the 1000-sample signal uses its first 300 samples (fixtures from
+     * gen_api.py): 151 frequencies k fs / 300 and the boxcar periodogram of those samples; the
+     * effective segment length is echoed as nperseg. */
+    char *req = signal_request(", \"method\": \"periodogram\", \"nfft\": 300");
+    json_t *r = api_test_ok("psd", req);
+    check_array(r, "/f", "api_periodogram_nfft300_f.txt", 1e-15);
+    check_array(r, "/psd", "api_periodogram_nfft300_P.txt", 1e-9);
+    ck_assert_double_eq(api_test_num(r, "/nfft"), 300.0);
+    ck_assert_double_eq(api_test_num(r, "/nperseg"), 300.0);
+    json_decref(r);
+    free(req);
+    /* Welch keeps scipy's rule nfft >= nperseg (256 by default). */
+    req = signal_request(", \"nfft\": 100");
+    int status = 0;
+    r = api_test_call("psd", req, API_FORMAT_JSON, &status, NULL);
+    ck_assert_int_eq(status, 422);
+    ck_assert(api_test_has_path(r, "/nfft"));
+    json_decref(r);
+    free(req);
+}
+END_TEST
+
 START_TEST(info_747)
 {
     /* The 747 short period (DOMAIN.md): s^2 + 0.9335 s + 1.7742, zeta = 0.350,
@@ -840,6 +865,7 @@ static Suite *results_suite(void)
     tcase_add_test(tc, psd_model_variance);
     tcase_add_test(tc, psd_data_welch_matches_scipy);
     tcase_add_test(tc, psd_periodogram_variance);
+    tcase_add_test(tc, psd_periodogram_short_nfft);
     tcase_add_test(tc, info_747);
     tcase_add_test(tc, info_lowpass_bandwidth);
     tcase_add_test(tc, noise_matches_numpy);
