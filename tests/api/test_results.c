@@ -440,6 +440,27 @@ START_TEST(lsim_array_input_and_x0)
 }
 END_TEST
 
+START_TEST(lsim_x0_at_first_sample)
+{
+    /* x0 is the state at t[0], as MATLAB's and python-control's lsim take it (scipy's lsim
+     * takes it at t = 0). Zero input from x0 = [2] through dx = -x, y = x on t = 5, 5.5, 6:
+     * y = 2 e^-(t - 5), so y(5) = 2 and y(6) = 2/e (scipy 1.10's lsim steps x0 forward from
+     * t = 0 with zero input: 2 e^-5 = 0.013476 at t = 5). A sine generator is evaluated at the
+     * times themselves: u(5) = sin(10 * 5). */
+    json_t *r = api_test_ok("lsim", "{\"system\": {\"ss\": {\"A\": [[-1]], \"B\": [[1]], \"C\": "
+                                    "[[1]]}}, \"t\": [5, 5.5, 6], \"u\": [0, 0, 0], \"x0\": "
+                                    "[2]}");
+    ck_assert_double_eq(api_test_num(r, "/t/0"), 5.0);
+    ck_assert_double_eq_tol(api_test_num(r, "/channels/0/y/0"), 2.0, 1e-15);
+    ck_assert_double_eq_tol(api_test_num(r, "/channels/0/y/2"), 2 * exp(-1.0), 1e-12);
+    json_decref(r);
+    r = api_test_ok("lsim", "{\"system\": {\"tf\": {\"num\": [1], \"den\": [1, 1]}}, \"t\": [5, "
+                            "5.5, 6], \"u\": {\"sine\": {\"frequency\": 10}}}");
+    ck_assert_double_eq_tol(api_test_num(r, "/u/0"), sin(50.0), 1e-15);
+    json_decref(r);
+}
+END_TEST
+
 START_TEST(psd_model_variance)
 {
     /* 1/(s+1) with input level 1: PSD 1/(1 + w^2) (0.5 at w = 1, -3.0103 dB) and variance
@@ -862,6 +883,7 @@ static Suite *results_suite(void)
     tcase_add_test(tc, lsim_two_inputs_rows);
     tcase_add_test(tc, lsim_sine_steady_state);
     tcase_add_test(tc, lsim_array_input_and_x0);
+    tcase_add_test(tc, lsim_x0_at_first_sample);
     tcase_add_test(tc, psd_model_variance);
     tcase_add_test(tc, psd_data_welch_matches_scipy);
     tcase_add_test(tc, psd_periodogram_variance);
