@@ -17,8 +17,11 @@
 /* Version of the engine: part of every cache key, so a new engine never serves old results.
  * It changes whenever some answer's bytes change. 2: bode's magnitude_db and phase_deg from
  * core/polar.c (correctly rounded but for about a tenth of a unit; some last digits differ
- * from those of the C library's route). */
-#define API_ENGINE_VERSION "ltid-engine-2"
+ * from those of the C library's route). 3 (issue 19): margins located to rounding (and the
+ * phase crossover at w = 0 of a negative DC gain), stepinfo from yinit = 0 with MATLAB's
+ * values for a static gain and an unbounded response, the automatic time grid from the modes
+ * that matter. */
+#define API_ENGINE_VERSION "ltid-engine-3"
 
 typedef enum api_format { API_FORMAT_JSON = 0, API_FORMAT_CSV = 1 } api_format;
 
