@@ -11,6 +11,7 @@
 
 #include "core/freqresp.h"
 #include "core/lowfreq.h"
+#include "core/zeros.h"
 
 static int compare_damp(const void *pa, const void *pb)
 {
@@ -303,35 +304,6 @@ static double find_crossing(core_freqresp_plan *plan, cross_kind kind, double a,
     return abs_fa <= abs_fb ? a : b;
 }
 
-/* Refines a phase crossover in (a, b) by bisection on the phase continued from pa (unwrapped,
- * at a) across level: the fallback when the sine of the phase does not change sign at the
- * ends (the phase turns by nearly 180 degrees within one grid step). */
-static double refine_phase(core_freqresp_plan *plan, double a, double b, double pa, double level)
-{
-    double complex La;
-    if (!loop_at(plan, a, &La))
-        return 0.5 * (a + b);
-    int sa = pa > level;
-    for (int it = 0; it < 200 && b - a > 2.0 * DBL_EPSILON * b; it++) {
-        double c = sqrt(a * b);
-        if (!(c > a && c < b))
-            break;
-        double complex Lc;
-        if (!loop_at(plan, c, &Lc))
-            break;
-        double pc = pa + wrap180((carg(Lc) - carg(La)) * (180.0 / M_PI));
-        int sc = pc > level;
-        if (sc == sa) {
-            a = c;
-            La = Lc;
-            pa = pc;
-        } else {
-            b = c;
-        }
-    }
-    return 0.5 * (a + b);
-}
-
 /* Keeps the gain margin nearest 0 dB (MATLAB margin); the first candidate wins ties. */
 static void consider_gain_margin(core_margins *out, double gm, double w)
 {
@@ -385,19 +357,35 @@ int core_margins_compute(const core_ss *sys, int out_i, int in_j, core_margins *
     core_freqresp_plan *plan = NULL;
     double *w = NULL;
     double complex *L = NULL;
-    double *ph = NULL;
+    double *ph = NULL, *sn = NULL;
     double lo_exp = 0.0, hi_exp = 0.0;
     err = core_freq_range_auto(&siso, &lo_exp, &hi_exp);
     if (err != CORE_OK)
         goto free_siso;
     lo_exp -= 2.0;
     hi_exp += 2.0;
+    /* Beyond the poles and zeros the phase is constant, but |L| can still reach 1 on its
+     * asymptotes: K s^k at low frequency (at |K|^(-1/k), e.g. a small gain on an integrator)
+     * and h_r s^-r at high frequency (at |h_r|^(1/r), a large gain). The grid reaches a
+     * decade beyond both (within 10^+-300). */
+    int order0 = 0, reldeg = 0;
+    double K0 = 0.0, lead = 0.0;
+    err = core_lowfreq_asymptote(&siso, 0, 0, &order0, &K0);
+    if (err == CORE_OK)
+        err = core_zeros_reldeg(&siso, 0, 0, &reldeg, &lead);
+    if (err != CORE_OK)
+        goto free_siso;
+    if (order0 != 0 && K0 != 0.0)
+        lo_exp = fmax(-300.0, fmin(lo_exp, -log10(fabs(K0)) / order0 - 1.0));
+    if (reldeg > 0 && lead != 0.0)
+        hi_exp = fmin(300.0, fmax(hi_exp, log10(fabs(lead)) / reldeg + 1.0));
     size_t nw = (size_t)ceil((hi_exp - lo_exp) * 200.0) + 1;
     w = malloc(nw * sizeof *w);
     L = malloc(nw * sizeof *L);
     ph = malloc(nw * sizeof *ph);
+    sn = malloc(nw * sizeof *sn);
     err = CORE_ENOMEM;
-    if (w == NULL || L == NULL || ph == NULL)
+    if (w == NULL || L == NULL || ph == NULL || sn == NULL)
         goto free_grid;
     core_grid_log(lo_exp, hi_exp, nw, w);
     err = core_freqresp(&siso, w, nw, L, NULL, NULL);
@@ -435,8 +423,16 @@ int core_margins_compute(const core_ss *sys, int out_i, int in_j, core_margins *
                 consider_gain_margin(out, order < 0 ? 0.0 : INFINITY, 0.0);
         }
     }
-    /* Crossovers are bracketed on the grid (a crossing exactly at a grid point is taken
-     * there) and located to rounding as roots of |L| - 1 and of the sine of the phase. */
+    /* Crossovers are bracketed on the grid and located to rounding as roots of |L| - 1 and
+     * of the sine of the phase, sn = Im L / |L|. A phase crossover needs a sign change of sn
+     * with L on the negative real axis (the unwrapped phase reaching an odd multiple of 180)
+     * and one end of its bracket clearly off the real axis (|sn| > 1e-8): where L is real
+     * on both sides (1/(s^2 + 1), whose phase jumps from 0 to -180 at its pole and then
+     * stays there, sn being 0 or rounding noise) nothing crosses. An exact hit, sn = 0 at a
+     * grid point with Re L < 0, is taken there when its neighbours have opposite signs. */
+    for (size_t k = 0; k < nw; k++)
+        sn[k] = isfinite(ph[k]) ? cimag(L[k]) / cabs(L[k]) : NAN;
+    const double off_axis = 1e-8;
     size_t prev = nw; /* index of the previous finite point */
     for (size_t k = 0; k < nw; k++) {
         if (!isfinite(ph[k]))
@@ -444,30 +440,35 @@ int core_margins_compute(const core_ss *sys, int out_i, int in_j, core_margins *
         double gk = cabs(L[k]) - 1.0;
         if (gk == 0.0)
             consider_phase_margin(out, plan, w[k]);
-        /* An odd multiple of 180 degrees exactly at this point. */
-        if (fmod(fabs(ph[k]), 360.0) == 180.0)
-            consider_phase_crossover(out, plan, w[k]);
         if (prev < nw) {
             double a = w[prev], b = w[k];
             double ga = cabs(L[prev]) - 1.0;
             if ((ga < 0.0 && gk > 0.0) || (ga > 0.0 && gk < 0.0))
                 consider_phase_margin(out, plan,
                                       find_crossing(plan, CROSS_GAIN, a, ga, b, gk));
-            /* Odd multiples of 180 strictly between the two unwrapped phases. */
+            double sa = sn[prev], sb = sn[k];
+            int change = ((sa < 0.0 && sb > 0.0) || (sa > 0.0 && sb < 0.0))
+                         && fmax(fabs(sa), fabs(sb)) > off_axis;
+            /* An odd multiple of 180 between the two unwrapped phases, ends included: the
+             * phase and sn can disagree about the side of -180 by a rounding (-180 exactly
+             * with sn = 2e-16); the strict sign change of sn makes the bracket unique. */
             double lo = fmin(ph[prev], ph[k]), hi = fmax(ph[prev], ph[k]);
-            for (double j = ceil((lo - 180.0) / 360.0); 180.0 + 360.0 * j <= hi; j++) {
-                double level = 180.0 + 360.0 * j;
-                if (!(level > lo && level < hi))
-                    continue;
-                double sa = cimag(L[prev]) / cabs(L[prev]), sb = cimag(L[k]) / cabs(L[k]);
-                double wc;
-                if (sa == 0.0 || sb == 0.0)
-                    wc = sa == 0.0 ? a : b;
-                else if ((sa < 0.0 && sb > 0.0) || (sa > 0.0 && sb < 0.0))
-                    wc = find_crossing(plan, CROSS_PHASE, a, sa, b, sb);
-                else
-                    wc = refine_phase(plan, a, b, ph[prev], level);
-                consider_phase_crossover(out, plan, wc);
+            double j = ceil((lo - 180.0) / 360.0), level = 180.0 + 360.0 * j;
+            if (change && level >= lo && level <= hi)
+                consider_phase_crossover(out, plan,
+                                         find_crossing(plan, CROSS_PHASE, a, sa, b, sb));
+            /* The point before this one exactly on the negative real axis. */
+            if (sa == 0.0 && creal(L[prev]) < 0.0) {
+                size_t before = prev;
+                int found = 0;
+                while (!found && before > 0)
+                    found = isfinite(ph[--before]);
+                if (found) {
+                    double s0 = sn[before];
+                    if (((s0 < 0.0 && sb > 0.0) || (s0 > 0.0 && sb < 0.0))
+                        && fmax(fabs(s0), fabs(sb)) > off_axis)
+                        consider_phase_crossover(out, plan, a);
+                }
             }
         }
         prev = k;
@@ -479,6 +480,7 @@ free_grid:
     free(w);
     free(L);
     free(ph);
+    free(sn);
 free_siso:
     core_ss_free(&siso);
     return err;

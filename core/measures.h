@@ -70,9 +70,10 @@ typedef struct core_margins {
 /* Classical margins of the loop L = channel (out_i, in_j), as MATLAB margin reports them:
  * of several crossovers, the gain margin nearest 0 dB and the phase margin of smallest
  * magnitude. Crossovers are bracketed on a log grid (200 points a decade, two decades beyond
- * the automatic range) and then located to rounding as roots of |L(jw)| - 1 and of
- * Im L(jw) (with Re L < 0); a negative DC gain G0 is a phase crossover at w = 0 with gain
- * margin 1/|G0|. Errors: CORE_EINVAL (NULL arguments or an index out of range), CORE_ENOMEM,
+ * the automatic range and a decade beyond where the asymptotes reach |L| = 1) and then
+ * located to rounding as roots of |L(jw)| - 1 and of Im L(jw) (with Re L < 0; a loop real
+ * on both sides of a bracket, such as 1/(s^2 + 1), crosses nothing); a negative DC gain G0
+ * is a phase crossover at w = 0 with gain margin 1/|G0|. Errors: CORE_EINVAL (NULL arguments or an index out of range), CORE_ENOMEM,
  * CORE_ENUMERIC. */
 int core_margins_compute(const core_ss *sys, int out_i, int in_j, core_margins *out);
 

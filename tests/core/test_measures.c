@@ -373,6 +373,56 @@ START_TEST(test_margins_phase_margin_to_rounding)
 }
 END_TEST
 
+/* Closed forms on the real axis and near it. L = 1/(s^2 + 1): L(jw) = 1/(1 - w^2) is real
+ * for every w (the phase jumps from 0 to -180 at the pole w = 1 and stays there, its sine
+ * being rounding noise), so nothing crosses the negative real axis: Gm INFINITY, no phase
+ * crossover; |L| = 1 at w^2 = 2, phase -180, PM = 0. L = 10/(s(s^2 + 0.02 s + 1)), lightly
+ * damped: L(jw) = 10/(-0.02 w^2 + j w (1 - w^2)), Im L = 0 at w = 1 where L = -500:
+ * Gm = 0.002 (before issue 19's fix: 0.00312 at 1.0116, the grid point after it). */
+START_TEST(test_margins_real_axis_and_resonance)
+{
+    core_ss sys;
+    TF(&sys, P(1.0), P(1.0, 0.0, 1.0));
+    core_margins mg;
+    ck_assert_int_eq(core_margins_compute(&sys, 0, 0, &mg), CORE_OK);
+    ck_assert(isinf(mg.gain_margin) && isnan(mg.w_phase_crossover));
+    ck_assert_double_eq_tol(mg.w_gain_crossover, sqrt(2.0), 1e-15);
+    ck_assert_double_eq_tol(mg.phase_margin_deg, 0.0, 1e-12);
+    core_ss_free(&sys);
+
+    TF(&sys, P(10.0), P(1.0, 0.02, 1.0, 0.0));
+    ck_assert_int_eq(core_margins_compute(&sys, 0, 0, &mg), CORE_OK);
+    ck_assert_double_eq_tol(mg.w_phase_crossover, 1.0, 1e-15);
+    ck_assert_double_eq_tol(mg.gain_margin, 0.002, 1e-16);
+    core_ss_free(&sys);
+}
+END_TEST
+
+/* Gain crossovers on the asymptotes, beyond the grid of the poles (closed forms; both were
+ * missed, PM reported INFINITY): 1e6/(s + 1) has |L| = 1 at w = sqrt(1e12 - 1), PM =
+ * 180 - atan(w) = 90.0000573 deg; 1e-5/(s(s + 1)) at w^2 (w^2 + 1) = 1e-10, w = 1e-5 (1 -
+ * 5e-11), PM = 90 - atan(w) = 89.99943 deg. */
+START_TEST(test_margins_crossover_on_asymptote)
+{
+    core_ss sys;
+    TF(&sys, P(1e6), P(1.0, 1.0));
+    core_margins mg;
+    ck_assert_int_eq(core_margins_compute(&sys, 0, 0, &mg), CORE_OK);
+    double wgc = sqrt(1e12 - 1.0);
+    ck_assert_double_eq_tol(mg.w_gain_crossover, wgc, 1e-14 * wgc);
+    ck_assert_double_eq_tol(mg.phase_margin_deg, 180.0 - atan(wgc) * 180.0 / M_PI, 1e-9);
+    core_ss_free(&sys);
+
+    TF(&sys, P(1e-5), P(1.0, 1.0, 0.0));
+    ck_assert_int_eq(core_margins_compute(&sys, 0, 0, &mg), CORE_OK);
+    /* w^2 = (sqrt(1 + 4e-10) - 1)/2 = 2e-10 / (sqrt(1 + 4e-10) + 1) */
+    wgc = 1e-5 * sqrt(2.0 / (sqrt(1.0 + 4e-10) + 1.0));
+    ck_assert_double_eq_tol(mg.w_gain_crossover, wgc, 1e-14 * wgc);
+    ck_assert_double_eq_tol(mg.phase_margin_deg, 90.0 - atan(wgc) * 180.0 / M_PI, 1e-9);
+    core_ss_free(&sys);
+}
+END_TEST
+
 /* Descending coefficients of gain * prod (s - r_k) into c (nr + 1 entries). */
 static void poly_from_real_roots(const double *r, int nr, double gain, double *c)
 {
@@ -464,6 +514,8 @@ static Suite *measures_suite(void)
     tcase_add_test(tc, test_margins_at_zero_frequency);
     tcase_add_test(tc, test_margins_integrator_double_pole);
     tcase_add_test(tc, test_margins_phase_margin_to_rounding);
+    tcase_add_test(tc, test_margins_real_axis_and_resonance);
+    tcase_add_test(tc, test_margins_crossover_on_asymptote);
     tcase_add_test(tc, test_margins_negative_dc_gain_example21);
     tcase_add_test(tc, test_is_stable);
     suite_add_tcase(s, tc);
