@@ -330,13 +330,16 @@ int core_impulse(const core_ss *sys, size_t nt, double dt, double *y, const core
  * vector): with A = sum_j v_j lambda_j u_j^H / (u_j^H v_j) (right and left eigenvectors,
  * each of unit norm), mode j adds R_j e^{lambda_j t} to the impulse response of channel
  * (i, k), R_j = (C v_j)_i (u_j^H B)_k / (u_j^H v_j), and R_j / lambda_j (e^{lambda_j t} - 1)
- * to its step response. A mode matters when, in some channel, |R_j| or |R_j / lambda_j| is
- * above REL_MODE (0.1 %, the level the span lets every mode decay to) of the largest such
- * size among that channel's modes (a channel whose modes are all below 1e-9 of the largest
- * over all channels is left out), or when its eigenvalue is ill-conditioned
- * (|u_j^H v_j| < sqrt(eps): a repeated or nearly repeated pole, whose modal sizes mean
- * nothing). A pair of complex modes counts twice, as the two halves of one real mode.
- * relevant[j] gets 1 or 0, lambda[j] the eigenvalue. CORE_ENOMEM, CORE_ENUMERIC. */
+ * to its step response. A mode matters when, in some channel, |R_j| is above REL_MODE (0.1 %,
+ * the level the span lets every mode decay to) of the largest |R| among that channel's modes,
+ * or |R_j / lambda_j| above REL_MODE of the smaller of the largest |R / lambda| and the size
+ * of the step response, max(|D|, |dcgain|) (its final value; not the largest amplitude,
+ * which cancelling fast modes can make far bigger than the response itself), or when its
+ * eigenvalue is ill-conditioned (|u_j^H v_j| < sqrt(eps): a repeated or nearly repeated pole,
+ * whose modal sizes mean nothing). A channel whose modes are all below 1e-9 of the largest
+ * over all channels is left out. A pair of complex modes counts twice, as the two halves of
+ * one real mode. relevant[j] gets 1 or 0, lambda[j] the eigenvalue. CORE_ENOMEM,
+ * CORE_ENUMERIC. */
 #define REL_MODE 1e-3
 
 static int relevant_modes(const core_ss *sys, double complex *lambda, int *relevant)
@@ -347,6 +350,8 @@ static int relevant_modes(const core_ss *sys, double complex *lambda, int *relev
     size_t nch = (size_t)p * (size_t)m;
     double *mem = malloc((3 * nn + 2 * (size_t)n + 2 * (size_t)n * nch) * sizeof *mem);
     double complex *cv = malloc(((size_t)p + (size_t)m) * sizeof *cv);
+    double *dc = NULL;
+    lapack_int *piv = NULL;
     int err = CORE_ENOMEM;
     if (mem == NULL || cv == NULL)
         goto free_mem;
@@ -409,6 +414,27 @@ static int relevant_modes(const core_ss *sys, double complex *lambda, int *relev
                 biggest = fmax(biggest, fmax(r, mag > 0.0 ? r / mag : 0.0));
             }
     }
+    /* The final values D - C A^-1 B, when A is invertible: the step's size (vl, no longer
+     * needed, holds the LU factors). */
+    int have_dc = 0;
+    dc = malloc((nch + (size_t)n * (size_t)m) * sizeof *dc);
+    piv = malloc((size_t)n * sizeof *piv);
+    err = CORE_ENOMEM;
+    if (dc == NULL || piv == NULL)
+        goto free_mem;
+    double *x = dc + nch;
+    memcpy(vl, sys->A, nn * sizeof *vl);
+    memcpy(x, sys->B, (size_t)n * (size_t)m * sizeof *x);
+    if (LAPACKE_dgesv(LAPACK_ROW_MAJOR, n, m, vl, n, piv, x, m) == 0) {
+        have_dc = 1;
+        for (int i = 0; i < p; i++)
+            for (int k = 0; k < m; k++) {
+                double g = sys->D[(size_t)i * m + k];
+                for (int r = 0; r < n; r++)
+                    g -= sys->C[(size_t)i * n + r] * x[(size_t)r * m + k];
+                dc[(size_t)i * m + k] = g;
+            }
+    }
     for (size_t c = 0; c < nch; c++)
         for (int kind = 0; kind < 2; kind++) {
             double top = 0.0;
@@ -416,8 +442,11 @@ static int relevant_modes(const core_ss *sys, double complex *lambda, int *relev
                 top = fmax(top, size[((size_t)j * nch + c) * 2 + kind]);
             if (!(top > 1e-9 * biggest))
                 continue;
+            double scale = top;
+            if (kind == 1 && have_dc && isfinite(dc[c]))
+                scale = fmin(top, fmax(fabs(sys->D[c]), fabs(dc[c])));
             for (int j = 0; j < n; j++)
-                if (size[((size_t)j * nch + c) * 2 + kind] > REL_MODE * top)
+                if (size[((size_t)j * nch + c) * 2 + kind] > REL_MODE * scale)
                     relevant[j] = 1;
         }
     if (!(biggest > 0.0)) /* no mode reaches any output: keep them all */
@@ -427,6 +456,8 @@ static int relevant_modes(const core_ss *sys, double complex *lambda, int *relev
 free_mem:
     free(mem);
     free(cv);
+    free(dc);
+    free(piv);
     return err;
 }
 

@@ -39,8 +39,8 @@ int core_impulse(const core_ss *sys, size_t nt, double dt, double *y, const core
  * (ln 1000 / |Re p|), oscillatory modes get ~5 cycles at >= 25 points per cycle, integrators
  * and unstable poles stretch it; at most max_points samples. A mode is significant unless
  * its residue, in the impulse and in the step response of every channel, is below 0.1% of
- * that channel's largest (a nearly cancelled pole-zero pair), as python-control chooses its
- * default time vector. Writes stop time and dt
+ * that channel's largest (for the step: of the smaller of that and the step's final value),
+ * a nearly cancelled pole-zero pair, as python-control chooses its default time vector. Writes stop time and dt
  * (so that the grid is 0, dt, ..., stop with nt = round(stop/dt) + 1 <= max_points).
  * Errors: CORE_EINVAL (invalid model, max_points < 2), CORE_ENOMEM, CORE_ENUMERIC. */
 int core_time_auto(const core_ss *sys, size_t max_points, double *stop, double *dt);

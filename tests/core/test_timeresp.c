@@ -416,6 +416,16 @@ START_TEST(test_time_auto_ignores_cancelled_mode)
     ck_assert_double_eq_tol(stop, log(1000.0) / -p2, 1e-12);
     ck_assert_double_eq_tol(dt, log(1000.0) / -p2 / 500.0, 1e-15);
 
+    /* Fast modes that cancel do not make a slow one negligible: H = 1/(s+100) - 1/(s+101) +
+     * 1e-8/(s+0.01) has step amplitudes 1/100 and -1/101 for the fast poles but a step of
+     * only 1/10100 + 1e-6 = 1.0e-4 in all (dcgain), of which the slow pole's 1e-8/0.01 =
+     * 1e-6 is 1 %: it sets the span, ln 1000 / 0.01 = 690.8 s (capped at 1e5 samples). As
+     * one fraction: (1e-8 s^2 + (1 + 2.01e-6) s + 0.01 + 1.01e-4) / ((s+100)(s+101)(s+0.01)). */
+    const double num3[] = {1e-8, 1.0 + 2.01e-6, 0.01 + 1.01e-4};
+    const double den3[] = {1.0, 201.01, 10102.01, 101.0};
+    auto_grid(num3, 3, den3, 4, 100000, &stop, &dt);
+    ck_assert_double_eq_tol(stop, log(1000.0) / 0.01, 1e-9);
+
     const double num2[] = {100.0, 50.0}, den2[] = {1.0, 101.0, 100.0};
     auto_grid(num2, 2, den2, 3, 200000, &stop, &dt);
     ck_assert_double_eq_tol(dt, 1.0 / 2000.0, 1e-15); /* 1/(20 r) of the pole at -100 */
