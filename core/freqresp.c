@@ -926,8 +926,8 @@ int core_bode(const core_ss *sys, const double *w, size_t nw, const double compl
                        phase_deg != NULL ? phase_deg + base : NULL);
             if (phase_deg == NULL)
                 continue;
-            /* The first finite point goes on the branch of the low-frequency asymptote,
-             * continued to its frequency (see core_lowfreq_phase_at). */
+            /* The first finite point goes on MATLAB's branch: the sum of the angles of the
+             * zpk factors at its frequency (see core_lowfreq_phase_at). */
             size_t first = 0;
             while (first < nw && (!is_finite_c(H[base + first]) || H[base + first] == 0.0))
                 first++;

@@ -36,8 +36,8 @@ int core_freqresp(const core_ss *sys, const double *w, size_t nw, double complex
 
 /* Bode data from a channel-major response H (as core_freqresp gives): per channel
  * magnitude |H|, magnitude_db 20 log10|H| and phase in degrees, unwrapped along w (w must be
- * increasing) and placed on the branch implied by the low-frequency asymptote K s^k of each
- * channel (k*90 degrees, plus 180 for K < 0: 1/s^3 starts at -270). Any of the output arrays
+ * increasing) and placed on MATLAB's branch (core_lowfreq_phase_at: the sum of the angles of
+ * the zpk factors at the first finite point; 1/s^3 starts at -270, 1/(s - 1)^2 at -360). Any of the output arrays
  * may be NULL; the others have p*m*nw entries (caller owns). Non-finite points get
  * NAN/INFINITY and do not disturb unwrapping after them. CORE_EINVAL when w is not strictly
  * increasing; the errors of core_lowfreq_phase_at (CORE_ENOMEM, CORE_ENUMERIC). */

@@ -75,12 +75,12 @@ typedef struct channel_shape {
     int order;        /* zeros at 0 minus poles at 0 */
     double log_abs;   /* log |K| */
     double sign;      /* sign of K */
-    double turn_deg;  /* phase change of the nonzero roots from w = 0+ to w_ref */
+    double factor_deg; /* sum of the principal angles of their factors at w_ref (MATLAB) */
 } channel_shape;
 
 /* Adds the roots r[0..count-1] (zeros: direction +1, poles: -1): roots at the origin change
- * the order, the others multiply K by (-r)^direction and turn the phase at w_ref by
- * direction * arg(1 - j w_ref / r), the continuous change of arg(jw - r) from w = 0. */
+ * the order, the others multiply K by (-r)^direction and add direction * arg(j w_ref - r),
+ * the principal angle of their factor, to the phase at w_ref. */
 static void absorb_roots(double complex *r, int count, double scale, int direction,
                          double w_ref, channel_shape *shape)
 {
@@ -92,7 +92,13 @@ static void absorb_roots(double complex *r, int count, double scale, int directi
         /* A complex pair contributes |r|^2 > 0; a real root contributes the sign of -r. */
         if (fabs(cimag(r[k])) <= 1e-9 * a && creal(r[k]) > 0.0)
             shape->sign = -shape->sign;
-        shape->turn_deg += direction * carg(1.0 - I * w_ref / r[k]) * (180.0 / M_PI);
+        /* (jw - z) or 1/(jw - p) at its principal angle; a factor on the negative real axis,
+         * to rounding (an unstable real root), counts +180 for a zero and -180 for a pole. */
+        double complex f = I * w_ref - r[k];
+        double deg = carg(f) * (180.0 / M_PI);
+        if (creal(f) < 0.0 && fabs(cimag(f)) <= 1e-9 * fabs(creal(f)))
+            deg = 180.0;
+        shape->factor_deg += direction * deg;
     }
 }
 
@@ -147,7 +153,7 @@ static int channel_shape_at(const core_ss *sys, int out_i, int in_j, double w_re
     shape->order = 0;
     shape->log_abs = -INFINITY;
     shape->sign = 1.0;
-    shape->turn_deg = 0.0;
+    shape->factor_deg = 0.0;
     int r = 0;
     double lead = 0.0;
     int err = core_zeros_reldeg(sys, out_i, in_j, &r, &lead);
@@ -155,6 +161,7 @@ static int channel_shape_at(const core_ss *sys, int out_i, int in_j, double w_re
         return err;
     shape->log_abs = log(fabs(lead));
     shape->sign = lead < 0.0 ? -1.0 : 1.0;
+    shape->factor_deg = lead < 0.0 ? 180.0 : 0.0;
     if (n == 0)
         return CORE_OK;
     double complex *roots = malloc((size_t)n * sizeof *roots);
@@ -192,7 +199,7 @@ int core_lowfreq_phase_at(const core_ss *sys, int out_i, int in_j, double w_ref,
     int err = channel_shape_at(sys, out_i, in_j, w_ref, 1, &shape);
     *phase_deg = 0.0;
     if (err == CORE_OK)
-        *phase_deg = 90.0 * shape.order + (shape.sign < 0.0 ? 180.0 : 0.0) + shape.turn_deg;
+        *phase_deg = 90.0 * shape.order + shape.factor_deg;
     return err;
 }
 

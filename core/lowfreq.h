@@ -19,10 +19,13 @@
  * (then order = 0, K = 0). */
 int core_lowfreq_asymptote(const core_ss *sys, int out_i, int in_j, int *order, double *K);
 
-/* Continuous phase of channel (out_i, in_j) at w_ref > 0, in degrees, on the branch of its
- * low-frequency asymptote: 90*order (+180 when K < 0) at w = 0+, plus the change of
- * arg(j w - r) of every nonzero pole and zero r from w = 0 to w_ref. 0 for a zero channel.
- * A response value at w_ref is placed on the 360-degree branch nearest this. Poles of models
+/* Phase of channel (out_i, in_j) at w_ref > 0, in degrees, on MATLAB's branch (API.md): the
+ * sum of the angles of its zpk factors at w_ref, 180 for a negative gain, 90*order for the
+ * roots at s = 0, and each (j w_ref - z) and 1/(j w_ref - p) of a nonzero root at its
+ * principal angle, a factor on the negative real axis (an unstable real root, to rounding)
+ * counting +180 for a zero and -180 for a pole: 1/(s - 1)^2 is at -360 + 2 atan(w_ref),
+ * (s - 1)/(s + 1) at 180 - 2 atan(w_ref). 0 for a zero channel. A response value at w_ref is
+ * placed on the 360-degree branch nearest this. Poles of models
  * of order <= 2 come from core_lowfreq_poles_small. CORE_OK, CORE_ENOMEM or CORE_ENUMERIC
  * (then *phase_deg = 0). */
 int core_lowfreq_phase_at(const core_ss *sys, int out_i, int in_j, double w_ref,

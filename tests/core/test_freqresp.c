@@ -214,13 +214,39 @@ static void assert_phase(const double *num, int nnum, const double *den, int nde
     core_ss_free(&sys);
 }
 
-/* Expected (low-frequency asymptote K s^k, DOMAIN.md convention): 1/s^3 has phase -270 deg
- * at every w; -1/(s+1) has 180 - atan(w) deg (starts at 180); s/(s+1) has 90 - atan(w). */
+static double phase_unstable_double(double w)
+{
+    return -360.0 + 2.0 * atan(w) * 180.0 / M_PI;
+}
+
+static double phase_allpass(double w)
+{
+    return 180.0 - 2.0 * atan(w) * 180.0 / M_PI;
+}
+
+static double phase_quartic(double w)
+{
+    (void)w;
+    return -360.0;
+}
+
+/* Expected (MATLAB's branch, API.md "bode": the sum of the principal angles of the zpk
+ * factors at the first frequency, a factor at +-180 counting +180 for a zero and -180 for a
+ * pole, then within 180 of the point before; closed forms): 1/s^3 has phase -270 deg at
+ * every w; -1/(s+1) has 180 - atan(w) deg (starts at 180); s/(s+1) has 90 - atan(w); and
+ * API.md's own examples: 1/s^4 at -360, 1/(s-1)^2 at -360 + 2 atan(w) (each 1/(jw - 1) is
+ * at -180 + atan(w); before issue 19's fix it started at 0, the branch of K = 1), (s-1)/(s+1)
+ * at 180 - 2 atan(w). */
 START_TEST(test_phase_branches)
 {
     assert_phase((double[]){1.0}, 1, (double[]){1.0, 0.0, 0.0, 0.0}, 4, phase_cube, 1e-9);
     assert_phase((double[]){-1.0}, 1, (double[]){1.0, 1.0}, 2, phase_neg_lag, 1e-10);
     assert_phase((double[]){1.0, 0.0}, 2, (double[]){1.0, 1.0}, 2, phase_deriv_lag, 1e-10);
+    assert_phase((double[]){1.0}, 1, (double[]){1.0, 0.0, 0.0, 0.0, 0.0}, 5, phase_quartic,
+                 1e-9);
+    assert_phase((double[]){1.0}, 1, (double[]){1.0, -2.0, 1.0}, 3, phase_unstable_double,
+                 1e-9);
+    assert_phase((double[]){1.0, -1.0}, 2, (double[]){1.0, 1.0}, 2, phase_allpass, 1e-10);
 }
 END_TEST
 
@@ -481,9 +507,10 @@ static void sort_pair(double complex *r)
  * every scale and shape, and through core_bode's phase branches. Expected: the roots of
  * s^2 + 0.7 s + 4 are -0.35 +- j sqrt(3.8775); dgeev agrees to a first-order perturbation
  * bound, 64 eps |A| (1 + |A| / separation); a double integrator, an integrator with a
- * lag, and s^2 - 1 take the phases -180, -90 - atan(w) and +180 (docs/requests.md: the
- * branch of the low-frequency asymptote, +180 for a negative gain: 1/((s-1)(s+1)) is
- * -1/(1 + w^2) at s = jw, and the poles at +1 and -1 turn it by opposite amounts). */
+ * lag, and s^2 - 1 take the phases -180, -90 - atan(w) and -180 (API.md's MATLAB branch:
+ * 1/((s-1)(s+1)) is -1/(1 + w^2) at s = jw; its factor 1/(jw - 1) is at -180 + atan(w) and
+ * 1/(jw + 1) at -atan(w), -180 in all; before issue 19's fix it was +180, the branch of its
+ * negative K). */
 START_TEST(test_lowfreq_poles_small)
 {
     core_ss sys;
@@ -548,7 +575,7 @@ START_TEST(test_lowfreq_poles_small)
         ck_assert_int_eq(core_freqresp(&sys, w, nw, H, NULL, NULL), CORE_OK);
         ck_assert_int_eq(core_bode(&sys, w, nw, H, NULL, NULL, ph), CORE_OK);
         for (size_t k = 0; k < nw; k++) {
-            double expect = c == 0 ? -180.0 : c == 1 ? -90.0 - atan(w[k]) * 180.0 / M_PI : 180.0;
+            double expect = c == 1 ? -90.0 - atan(w[k]) * 180.0 / M_PI : -180.0;
             ck_assert_double_eq_tol(ph[k], expect, 1e-9);
         }
         core_ss_free(&sys);
