@@ -11,6 +11,7 @@
 
 #include "core/freqresp.h"
 #include "core/lowfreq.h"
+#include "core/zeros.h"
 
 static int compare_damp(const void *pa, const void *pb)
 {
@@ -240,51 +241,67 @@ static int loop_at(core_freqresp_plan *plan, double w, double complex *L)
            && isfinite(cimag(*L)) && *L != 0.0;
 }
 
-/* Refines a gain crossover in (a, b) where log|L| changes sign (sa = sign at a). */
-static double refine_gain(core_freqresp_plan *plan, double a, double b, int sa)
+/* A real function of the frequency whose root a crossover is: f(w) = |L(jw)| - 1 for a gain
+ * crossover, Im L(jw) / |L(jw)| (the sine of the phase) for a phase crossover. NAN where L
+ * cannot be evaluated (a pole). */
+typedef enum { CROSS_GAIN, CROSS_PHASE } cross_kind;
+
+static double crossing_fn(core_freqresp_plan *plan, cross_kind kind, double w)
 {
-    for (int it = 0; it < 200 && b - a > 2.0 * DBL_EPSILON * b; it++) {
-        double c = sqrt(a * b);
-        if (!(c > a && c < b))
-            break;
-        double complex L;
-        if (!loop_at(plan, c, &L))
-            break;
-        int sc = cabs(L) > 1.0;
-        if (sc == sa)
-            a = c;
-        else
-            b = c;
-    }
-    return 0.5 * (a + b);
+    double complex L;
+    if (!loop_at(plan, w, &L))
+        return NAN;
+    double a = cabs(L);
+    return kind == CROSS_GAIN ? a - 1.0 : cimag(L) / a;
 }
 
-/* Refines a phase crossover in (a, b): the phase continued from pa (unwrapped, at a) crosses
- * level. */
-static double refine_phase(core_freqresp_plan *plan, double a, double b, double pa, double level)
+/* A root of the crossing function in [a, b], given fa = f(a) and fb = f(b) of opposite signs
+ * (neither 0), to rounding: the Illinois variant of regula falsi (the value kept at an end
+ * that is not replaced twice in a row is halved), with a bisection step whenever three steps
+ * have not halved the bracket. Ends when no double lies strictly inside the bracket, or f is
+ * exactly 0, and returns the end with the smaller |f|. */
+static double find_crossing(core_freqresp_plan *plan, cross_kind kind, double a, double fa,
+                            double b, double fb)
 {
-    double complex La;
-    if (!loop_at(plan, a, &La))
-        return 0.5 * (a + b);
-    int sa = pa > level;
-    for (int it = 0; it < 200 && b - a > 2.0 * DBL_EPSILON * b; it++) {
-        double c = sqrt(a * b);
+    assert(a < b && ((fa < 0.0 && fb > 0.0) || (fa > 0.0 && fb < 0.0)));
+    double abs_fa = fabs(fa), abs_fb = fabs(fb); /* |f| at the ends, never halved */
+    int kept = 0;                /* -1: a was kept by the last step, +1: b was, 0: neither */
+    double width_ref = b - a;    /* the bracket width at the last safeguard check */
+    int since_check = 0;
+    for (int it = 0; it < 400; it++) {
+        int bisect = 0;
+        if (++since_check == 3) {
+            bisect = b - a > 0.5 * width_ref;
+            since_check = 0;
+            width_ref = b - a;
+        }
+        double c = bisect ? a + 0.5 * (b - a) : (a * fb - b * fa) / (fb - fa);
         if (!(c > a && c < b))
+            c = a + 0.5 * (b - a);
+        if (!(c > a && c < b))
+            break; /* a and b are neighbouring doubles */
+        double fc = crossing_fn(plan, kind, c);
+        if (fc == 0.0)
+            return c;
+        if (isnan(fc))
             break;
-        double complex Lc;
-        if (!loop_at(plan, c, &Lc))
-            break;
-        double pc = pa + wrap180((carg(Lc) - carg(La)) * (180.0 / M_PI));
-        int sc = pc > level;
-        if (sc == sa) {
+        if ((fc < 0.0) == (fa < 0.0)) {
             a = c;
-            La = Lc;
-            pa = pc;
+            fa = fc;
+            abs_fa = fabs(fc);
+            if (kept == 1)
+                fb *= 0.5; /* b kept twice: Illinois halves its value */
+            kept = 1;
         } else {
             b = c;
+            fb = fc;
+            abs_fb = fabs(fc);
+            if (kept == -1)
+                fa *= 0.5;
+            kept = -1;
         }
     }
-    return 0.5 * (a + b);
+    return abs_fa <= abs_fb ? a : b;
 }
 
 /* Keeps the gain margin nearest 0 dB (MATLAB margin); the first candidate wins ties. */
@@ -296,6 +313,31 @@ static void consider_gain_margin(core_margins *out, double gm, double w)
         out->gain_margin_db = gm_db;
         out->w_phase_crossover = w;
     }
+}
+
+/* A gain crossover at w: keeps the phase margin 180 + angle L(jw) (wrapped to (-180, 180])
+ * of smallest magnitude (MATLAB margin); the first candidate wins ties. */
+static void consider_phase_margin(core_margins *out, core_freqresp_plan *plan, double w)
+{
+    double complex L;
+    if (!loop_at(plan, w, &L))
+        return;
+    double pm = wrap180(180.0 + carg(L) * (180.0 / M_PI));
+    if (isnan(out->w_gain_crossover) || fabs(pm) < fabs(out->phase_margin_deg)) {
+        out->phase_margin_deg = pm;
+        out->w_gain_crossover = w;
+    }
+}
+
+/* A phase crossover candidate at w: L(jw) on the negative real axis (Re L < 0, and the sine
+ * of the phase within 1e-6 of 0, which rejects a sign change of Im L through a pole) gives
+ * the gain margin 1/|L(jw)|. */
+static void consider_phase_crossover(core_margins *out, core_freqresp_plan *plan, double w)
+{
+    double complex L;
+    if (!loop_at(plan, w, &L) || !(creal(L) < 0.0) || !(fabs(cimag(L)) <= 1e-6 * cabs(L)))
+        return;
+    consider_gain_margin(out, 1.0 / cabs(L), w);
 }
 
 int core_margins_compute(const core_ss *sys, int out_i, int in_j, core_margins *out)
@@ -315,19 +357,35 @@ int core_margins_compute(const core_ss *sys, int out_i, int in_j, core_margins *
     core_freqresp_plan *plan = NULL;
     double *w = NULL;
     double complex *L = NULL;
-    double *ph = NULL;
+    double *ph = NULL, *sn = NULL;
     double lo_exp = 0.0, hi_exp = 0.0;
     err = core_freq_range_auto(&siso, &lo_exp, &hi_exp);
     if (err != CORE_OK)
         goto free_siso;
     lo_exp -= 2.0;
     hi_exp += 2.0;
+    /* Beyond the poles and zeros the phase is constant, but |L| can still reach 1 on its
+     * asymptotes: K s^k at low frequency (at |K|^(-1/k), e.g. a small gain on an integrator)
+     * and h_r s^-r at high frequency (at |h_r|^(1/r), a large gain). The grid reaches a
+     * decade beyond both (within 10^+-300). */
+    int order0 = 0, reldeg = 0;
+    double K0 = 0.0, lead = 0.0;
+    err = core_lowfreq_asymptote(&siso, 0, 0, &order0, &K0);
+    if (err == CORE_OK)
+        err = core_zeros_reldeg(&siso, 0, 0, &reldeg, &lead);
+    if (err != CORE_OK)
+        goto free_siso;
+    if (order0 != 0 && K0 != 0.0)
+        lo_exp = fmax(-300.0, fmin(lo_exp, -log10(fabs(K0)) / order0 - 1.0));
+    if (reldeg > 0 && lead != 0.0)
+        hi_exp = fmin(300.0, fmax(hi_exp, log10(fabs(lead)) / reldeg + 1.0));
     size_t nw = (size_t)ceil((hi_exp - lo_exp) * 200.0) + 1;
     w = malloc(nw * sizeof *w);
     L = malloc(nw * sizeof *L);
     ph = malloc(nw * sizeof *ph);
+    sn = malloc(nw * sizeof *sn);
     err = CORE_ENOMEM;
-    if (w == NULL || L == NULL || ph == NULL)
+    if (w == NULL || L == NULL || ph == NULL || sn == NULL)
         goto free_grid;
     core_grid_log(lo_exp, hi_exp, nw, w);
     err = core_freqresp(&siso, w, nw, L, NULL, NULL);
@@ -339,48 +397,78 @@ int core_margins_compute(const core_ss *sys, int out_i, int in_j, core_margins *
     err = core_freqresp_plan_new(&siso, &plan);
     if (err != CORE_OK)
         goto free_grid;
-    /* A phase crossover at w = 0 (as MATLAB reports it): the low-frequency asymptote K s^k
-     * has phase 90k (+180 for K < 0) = -180 mod 360; |L(0)| is infinite for k < 0 (gain
-     * margin 0), |K| for k = 0, and 0 for k > 0 (gain margin INFINITY). */
-    int order = 0;
-    double K = 0.0;
-    err = core_lowfreq_asymptote(&siso, 0, 0, &order, &K);
+    /* A phase crossover at w = 0 (as MATLAB reports it, and python-control's margin test
+     * "example21"): a finite negative DC gain G0 has phase 180, gain margin 1/|G0|. G0 comes
+     * from the solve of core_dcgain, which holds when the slowest poles are far below the
+     * norm of A (example21 has poles at 5e-4 and -1e-4 next to -100). Otherwise (a pole or
+     * a zero at s = 0) the low-frequency asymptote K s^k decides: its phase 90k (+180 for
+     * K < 0) = -180 mod 360 gives a gain margin 0 for k < 0 (|L(0)| infinite) and INFINITY
+     * for k > 0. */
+    double g0 = 0.0;
+    err = core_dcgain(&siso, &g0);
     if (err != CORE_OK)
         goto free_plan;
-    if (K != 0.0) {
-        int phase0 = 90 * order + (K < 0.0 ? 180 : 0);
-        if (((phase0 % 360) + 360) % 360 == 180)
-            consider_gain_margin(out, order < 0 ? 0.0 : (order == 0 ? 1.0 / fabs(K) : INFINITY),
-                                 0.0);
+    if (isfinite(g0) && g0 != 0.0) {
+        if (g0 < 0.0)
+            consider_gain_margin(out, -1.0 / g0, 0.0);
+    } else {
+        int order = 0;
+        double K = 0.0;
+        err = core_lowfreq_asymptote(&siso, 0, 0, &order, &K);
+        if (err != CORE_OK)
+            goto free_plan;
+        if (K != 0.0 && order != 0) {
+            int phase0 = 90 * order + (K < 0.0 ? 180 : 0);
+            if (((phase0 % 360) + 360) % 360 == 180)
+                consider_gain_margin(out, order < 0 ? 0.0 : INFINITY, 0.0);
+        }
     }
-    double best_pm = INFINITY;
+    /* Crossovers are bracketed on the grid and located to rounding as roots of |L| - 1 and
+     * of the sine of the phase, sn = Im L / |L|. A phase crossover needs a sign change of sn
+     * with L on the negative real axis (the unwrapped phase reaching an odd multiple of 180)
+     * and one end of its bracket clearly off the real axis (|sn| > 1e-8): where L is real
+     * on both sides (1/(s^2 + 1), whose phase jumps from 0 to -180 at its pole and then
+     * stays there, sn being 0 or rounding noise) nothing crosses. An exact hit, sn = 0 at a
+     * grid point with Re L < 0, is taken there when its neighbours have opposite signs. */
+    for (size_t k = 0; k < nw; k++)
+        sn[k] = isfinite(ph[k]) ? cimag(L[k]) / cabs(L[k]) : NAN;
+    const double off_axis = 1e-8;
     size_t prev = nw; /* index of the previous finite point */
     for (size_t k = 0; k < nw; k++) {
         if (!isfinite(ph[k]))
             continue;
+        double gk = cabs(L[k]) - 1.0;
+        if (gk == 0.0)
+            consider_phase_margin(out, plan, w[k]);
         if (prev < nw) {
             double a = w[prev], b = w[k];
-            int ga = cabs(L[prev]) > 1.0, gb = cabs(L[k]) > 1.0;
-            if (ga != gb) {
-                double wc = refine_gain(plan, a, b, ga);
-                double complex Lc;
-                if (loop_at(plan, wc, &Lc)) {
-                    double pm = wrap180(180.0 + carg(Lc) * (180.0 / M_PI));
-                    if (fabs(pm) < fabs(best_pm)) {
-                        best_pm = pm;
-                        out->phase_margin_deg = pm;
-                        out->w_gain_crossover = wc;
-                    }
+            double ga = cabs(L[prev]) - 1.0;
+            if ((ga < 0.0 && gk > 0.0) || (ga > 0.0 && gk < 0.0))
+                consider_phase_margin(out, plan,
+                                      find_crossing(plan, CROSS_GAIN, a, ga, b, gk));
+            double sa = sn[prev], sb = sn[k];
+            int change = ((sa < 0.0 && sb > 0.0) || (sa > 0.0 && sb < 0.0))
+                         && fmax(fabs(sa), fabs(sb)) > off_axis;
+            /* An odd multiple of 180 between the two unwrapped phases, ends included: the
+             * phase and sn can disagree about the side of -180 by a rounding (-180 exactly
+             * with sn = 2e-16); the strict sign change of sn makes the bracket unique. */
+            double lo = fmin(ph[prev], ph[k]), hi = fmax(ph[prev], ph[k]);
+            double j = ceil((lo - 180.0) / 360.0), level = 180.0 + 360.0 * j;
+            if (change && level >= lo && level <= hi)
+                consider_phase_crossover(out, plan,
+                                         find_crossing(plan, CROSS_PHASE, a, sa, b, sb));
+            /* The point before this one exactly on the negative real axis. */
+            if (sa == 0.0 && creal(L[prev]) < 0.0) {
+                size_t before = prev;
+                int found = 0;
+                while (!found && before > 0)
+                    found = isfinite(ph[--before]);
+                if (found) {
+                    double s0 = sn[before];
+                    if (((s0 < 0.0 && sb > 0.0) || (s0 > 0.0 && sb < 0.0))
+                        && fmax(fabs(s0), fabs(sb)) > off_axis)
+                        consider_phase_crossover(out, plan, a);
                 }
-            }
-            /* Odd multiples of 180 between the two unwrapped phases. */
-            double ka = floor((ph[prev] - 180.0) / 360.0), kb = floor((ph[k] - 180.0) / 360.0);
-            if (ka != kb) {
-                double level = 180.0 + 360.0 * (ka > kb ? ka : kb);
-                double wc = refine_phase(plan, a, b, ph[prev], level);
-                double complex Lc;
-                if (loop_at(plan, wc, &Lc))
-                    consider_gain_margin(out, 1.0 / cabs(Lc), wc);
             }
         }
         prev = k;
@@ -392,6 +480,7 @@ free_grid:
     free(w);
     free(L);
     free(ph);
+    free(sn);
 free_siso:
     core_ss_free(&siso);
     return err;

@@ -11,22 +11,27 @@
 #include "core/model.h"
 
 typedef struct core_stepinfo {
-    double rise_time;      /* 10% -> 90% of the way from y[0] to yfinal, interpolated */
-    double settling_time;  /* last time |y - yfinal| leaves 2% of |yfinal - y[0]|, interp. */
+    double rise_time;      /* 10% -> 90% of the way from yinit to yfinal, interpolated */
+    double settling_time;  /* last time |y - yfinal| leaves 2% of |yfinal - yinit|, interp. */
     double settling_min;   /* min of y after the rise (from the 90% crossing on) */
     double settling_max;   /* max of y after the rise */
-    double overshoot;      /* percent: 100 (max y - yfinal) / |yfinal - y0|, >= 0 */
-    double undershoot;     /* percent: 100 (-min (y-y0) sign) / |yfinal - y0|, >= 0 */
-    double peak;           /* max |y| */
-    double peak_time;      /* time of the peak */
+    double overshoot;      /* percent: 100 (max y - yfinal) / |yfinal - yinit|, >= 0 */
+    double undershoot;     /* percent: 100 (-min (y - yinit) sign) / |yfinal - yinit|, >= 0 */
+    double peak;           /* max |y|; INFINITY without a final value */
+    double peak_time;      /* time of the peak; INFINITY without a final value */
     double steady_state;   /* yfinal */
 } core_stepinfo;
 
-/* stepinfo of the response y[0..n-1] at t_k = k*dt given its final value yfinal (the dcgain
- * for a stable model). NAN fields when undefined (yfinal not finite, or the response never
- * reaches a threshold within the samples). CORE_EINVAL when n < 2, dt is not finite and
- * positive, or a sample is not finite (or y, out NULL). */
-int core_stepinfo_compute(const double *y, size_t n, double dt, double yfinal,
+/* stepinfo of the response y[0..n-1] at t_k = k*dt, measured from the initial value yinit
+ * (0 for the step response of a model, as MATLAB and python-control do, even when y[0] = D
+ * is not 0) to the final value yfinal (the dcgain for a stable model; not finite for an
+ * unstable one). Without a final value every field is NAN except peak and peak_time,
+ * INFINITY (MATLAB's Inf). NAN fields also when yfinal = yinit, or when the response never
+ * reaches a threshold within the samples. A constant response y = yfinal != yinit (a static
+ * gain) has rise and settling time 0 and overshoot and undershoot 0, as MATLAB gives.
+ * CORE_EINVAL when n < 2, dt is not finite and positive, yinit or a sample is not finite (or
+ * y, out NULL). */
+int core_stepinfo_compute(const double *y, size_t n, double dt, double yinit, double yfinal,
                           core_stepinfo *out);
 
 typedef struct core_damp_entry {
@@ -62,9 +67,14 @@ typedef struct core_margins {
     double w_phase_crossover;  /* angle L = -180 (mod 360); NAN if none */
 } core_margins;
 
-/* Classical margins of the loop L = channel (out_i, in_j), as MATLAB margin reports them
- * (the smallest margins when several crossovers exist). Errors: CORE_EINVAL (NULL arguments
- * or an index out of range), CORE_ENOMEM, CORE_ENUMERIC. */
+/* Classical margins of the loop L = channel (out_i, in_j), as MATLAB margin reports them:
+ * of several crossovers, the gain margin nearest 0 dB and the phase margin of smallest
+ * magnitude. Crossovers are bracketed on a log grid (200 points a decade, two decades beyond
+ * the automatic range and a decade beyond where the asymptotes reach |L| = 1) and then
+ * located to rounding as roots of |L(jw)| - 1 and of Im L(jw) (with Re L < 0; a loop real
+ * on both sides of a bracket, such as 1/(s^2 + 1), crosses nothing); a negative DC gain G0
+ * is a phase crossover at w = 0 with gain margin 1/|G0|. Errors: CORE_EINVAL (NULL arguments or an index out of range), CORE_ENOMEM,
+ * CORE_ENUMERIC. */
 int core_margins_compute(const core_ss *sys, int out_i, int in_j, core_margins *out);
 
 /* 1 if every pole has Re p < 0 (n == 0 counts as stable), 0 otherwise, or a negative

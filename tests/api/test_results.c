@@ -257,6 +257,49 @@ START_TEST(step_info_first_order)
 }
 END_TEST
 
+START_TEST(step_info_from_rest)
+{
+    /* Regression (issue 19): stepinfo of a model is measured from yinit = 0 (MATLAB,
+     * python-control), not from y(0) = D. (1 - s)/(1 + s) steps as 1 - 2 e^-t from -1:
+     * settling (2% of |1 - 0|) at 2 e^-t = 0.02, t = ln 100 = 4.60517 s (was ln 50, 3.912),
+     * undershoot 100 % (was 0), rise ln 9 (closed forms). */
+    json_t *r = api_test_ok("step", "{\"system\": {\"tf\": {\"num\": [-1, 1], \"den\": [1, 1]}}, "
+                                    "\"t\": {\"stop\": 10, \"dt\": 0.001}}");
+    ck_assert_double_eq_tol(api_test_num(r, "/channels/0/info/settling_time"), log(100.0),
+                            1e-4);
+    ck_assert_double_eq_tol(api_test_num(r, "/channels/0/info/undershoot"), 100.0, 1e-9);
+    ck_assert_double_eq_tol(api_test_num(r, "/channels/0/info/rise_time"), log(9.0), 1e-4);
+    json_decref(r);
+
+    /* A static gain -2: MATLAB's and python-control's stepinfo give rise and settling time
+     * 0, overshoot and undershoot 0, peak |K| = 2 at t = 0, settling min = max = K; no nulls,
+     * so no warning. */
+    r = api_test_ok("step", "{\"system\": {\"gain\": -2}}");
+    ck_assert_double_eq(api_test_num(r, "/channels/0/info/rise_time"), 0.0);
+    ck_assert_double_eq(api_test_num(r, "/channels/0/info/settling_time"), 0.0);
+    ck_assert_double_eq(api_test_num(r, "/channels/0/info/overshoot"), 0.0);
+    ck_assert_double_eq(api_test_num(r, "/channels/0/info/undershoot"), 0.0);
+    ck_assert_double_eq(api_test_num(r, "/channels/0/info/settling_min"), -2.0);
+    ck_assert_double_eq(api_test_num(r, "/channels/0/info/settling_max"), -2.0);
+    ck_assert_double_eq(api_test_num(r, "/channels/0/info/peak"), 2.0);
+    ck_assert_double_eq(api_test_num(r, "/channels/0/info/peak_time"), 0.0);
+    ck_assert_double_eq(api_test_num(r, "/channels/0/info/steady_state"), -2.0);
+    ck_assert_ptr_null(json_object_get(r, "warnings"));
+    json_decref(r);
+
+    /* 1/(s(s+1)) is unbounded: MATLAB's stepinfo documentation gives NaN for every field of
+     * an unstable system except Peak and PeakTime, which are Inf; all print as null, with a
+     * warning. */
+    r = api_test_ok("step", "{\"system\": {\"tf\": {\"num\": [1], \"den\": [1, 1, 0]}}}");
+    ck_assert(json_is_null(api_test_at(r, "/channels/0/info/peak")));
+    ck_assert(json_is_null(api_test_at(r, "/channels/0/info/peak_time")));
+    ck_assert(json_is_null(api_test_at(r, "/channels/0/info/settling_time")));
+    ck_assert(json_is_null(api_test_at(r, "/channels/0/info/steady_state")));
+    ck_assert_uint_eq(json_array_size(json_object_get(r, "warnings")), 1);
+    json_decref(r);
+}
+END_TEST
+
 START_TEST(step_unstable_overflow)
 {
     /* 1/(s - 1) over 1000 s: e^t - 1 overflows past t = 709.78 (ln DBL_MAX), so y[710] is
@@ -292,6 +335,21 @@ START_TEST(step_auto_grid)
     ck_assert_uint_ge(n, 2);
     snprintf(ptr, sizeof ptr, "/t/%zu", n - 1);
     ck_assert_double_ge(api_test_num(r, ptr), log(1000.0) * 0.999);
+    json_decref(r);
+}
+END_TEST
+
+START_TEST(step_auto_grid_fast_mode)
+{
+    /* Regression (issue 19, python-control gh-440): (1.067e5 s + 5.791e4)/(10.67 s^2 +
+     * 1.067e5 s + 5.791e4) is 1/(1e-4 s + 1) but for a pole-zero pair at -0.5428 whose step
+     * amplitude is 5e-5. Its rise time is ln 9 / 9999.457 = 2.1973e-4 s (first order, the
+     * pair's 5e-5 is far below the 0.1 % tolerance); with the old span, set by the cancelled
+     * slow pole, the samples were 6.4e-4 s apart and the rise time came out 5.1e-4 s. */
+    json_t *r = api_test_ok("step", "{\"system\": {\"tf\": {\"num\": [1.067e5, 5.791e4], "
+                                    "\"den\": [10.67, 1.067e5, 5.791e4]}}}");
+    ck_assert_double_eq_tol(api_test_num(r, "/channels/0/info/rise_time"),
+                            log(9.0) / 9999.457233895697, 1e-3 * 2.1973e-4);
     json_decref(r);
 }
 END_TEST
@@ -382,6 +440,27 @@ START_TEST(lsim_array_input_and_x0)
 }
 END_TEST
 
+START_TEST(lsim_x0_at_first_sample)
+{
+    /* x0 is the state at t[0], as MATLAB's and python-control's lsim take it (scipy's lsim
+     * takes it at t = 0). Zero input from x0 = [2] through dx = -x, y = x on t = 5, 5.5, 6:
+     * y = 2 e^-(t - 5), so y(5) = 2 and y(6) = 2/e (scipy 1.10's lsim steps x0 forward from
+     * t = 0 with zero input: 2 e^-5 = 0.013476 at t = 5). A sine generator is evaluated at the
+     * times themselves: u(5) = sin(10 * 5). */
+    json_t *r = api_test_ok("lsim", "{\"system\": {\"ss\": {\"A\": [[-1]], \"B\": [[1]], \"C\": "
+                                    "[[1]]}}, \"t\": [5, 5.5, 6], \"u\": [0, 0, 0], \"x0\": "
+                                    "[2]}");
+    ck_assert_double_eq(api_test_num(r, "/t/0"), 5.0);
+    ck_assert_double_eq_tol(api_test_num(r, "/channels/0/y/0"), 2.0, 1e-15);
+    ck_assert_double_eq_tol(api_test_num(r, "/channels/0/y/2"), 2 * exp(-1.0), 1e-12);
+    json_decref(r);
+    r = api_test_ok("lsim", "{\"system\": {\"tf\": {\"num\": [1], \"den\": [1, 1]}}, \"t\": [5, "
+                            "5.5, 6], \"u\": {\"sine\": {\"frequency\": 10}}}");
+    ck_assert_double_eq_tol(api_test_num(r, "/u/0"), sin(50.0), 1e-15);
+    json_decref(r);
+}
+END_TEST
+
 START_TEST(psd_model_variance)
 {
     /* 1/(s+1) with input level 1: PSD 1/(1 + w^2) (0.5 at w = 1, -3.0103 dB) and variance
@@ -451,6 +530,31 @@ START_TEST(psd_periodogram_variance)
     json_decref(r);
     free(req);
     free(var);
+}
+END_TEST
+
+START_TEST(psd_periodogram_short_nfft)
+{
+    /* Regression (issue 19: nfft < len(signal) was refused with 422). scipy.signal.periodogram
+     * with nfft = 300 of the 1000-sample signal uses its first 300 samples (fixtures from
+     * gen_api.py): 151 frequencies k fs / 300 and the boxcar periodogram of those samples; the
+     * effective segment length is echoed as nperseg. */
+    char *req = signal_request(", \"method\": \"periodogram\", \"nfft\": 300");
+    json_t *r = api_test_ok("psd", req);
+    check_array(r, "/f", "api_periodogram_nfft300_f.txt", 1e-15);
+    check_array(r, "/psd", "api_periodogram_nfft300_P.txt", 1e-9);
+    ck_assert_double_eq(api_test_num(r, "/nfft"), 300.0);
+    ck_assert_double_eq(api_test_num(r, "/nperseg"), 300.0);
+    json_decref(r);
+    free(req);
+    /* Welch keeps scipy's rule nfft >= nperseg (256 by default). */
+    req = signal_request(", \"nfft\": 100");
+    int status = 0;
+    r = api_test_call("psd", req, API_FORMAT_JSON, &status, NULL);
+    ck_assert_int_eq(status, 422);
+    ck_assert(api_test_has_path(r, "/nfft"));
+    json_decref(r);
+    free(req);
 }
 END_TEST
 
@@ -770,16 +874,20 @@ static Suite *results_suite(void)
     tcase_add_test(tc, select_system);
     tcase_add_test(tc, step_first_order);
     tcase_add_test(tc, step_info_first_order);
+    tcase_add_test(tc, step_info_from_rest);
     tcase_add_test(tc, step_unstable_overflow);
     tcase_add_test(tc, impulse_first_order);
     tcase_add_test(tc, step_auto_grid);
+    tcase_add_test(tc, step_auto_grid_fast_mode);
     tcase_add_test(tc, lsim_noise_matches_scipy);
     tcase_add_test(tc, lsim_two_inputs_rows);
     tcase_add_test(tc, lsim_sine_steady_state);
     tcase_add_test(tc, lsim_array_input_and_x0);
+    tcase_add_test(tc, lsim_x0_at_first_sample);
     tcase_add_test(tc, psd_model_variance);
     tcase_add_test(tc, psd_data_welch_matches_scipy);
     tcase_add_test(tc, psd_periodogram_variance);
+    tcase_add_test(tc, psd_periodogram_short_nfft);
     tcase_add_test(tc, info_747);
     tcase_add_test(tc, info_lowpass_bandwidth);
     tcase_add_test(tc, noise_matches_numpy);
