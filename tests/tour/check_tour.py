@@ -17,7 +17,6 @@ import json
 import math
 import os
 import shutil
-import socket
 import subprocess
 import sys
 import tempfile
@@ -386,33 +385,39 @@ def check(printed):
     return failed
 
 
-def free_port():
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+LISTENING = "ltid listening on http://"
 
 
 def start_ltid(path, tmp):
-    """Starts ltid on a free port with a fresh database; returns (process, url)."""
-    for attempt in range(3):
-        port = free_port()
-        log = open(os.path.join(tmp, "ltid-%d.log" % attempt), "w")
-        # LTID_* variables of the caller's shell (a token, say) must not change the daemon.
-        env = {k: v for k, v in os.environ.items() if not k.startswith("LTID_")}
-        proc = subprocess.Popen([path, "--port", str(port), "--db",
-                                 os.path.join(tmp, "tour-%d.db" % attempt)],
-                                stdout=log, stderr=subprocess.STDOUT, env=env)
-        url = "http://127.0.0.1:%d" % port
-        deadline = time.monotonic() + 30.0
-        while time.monotonic() < deadline and proc.poll() is None:
-            try:
-                with urllib.request.urlopen(url + "/healthz", timeout=2) as resp:
-                    if resp.status == 200:
-                        return proc, url
-            except OSError:
-                time.sleep(0.1)
-        stop_ltid(proc)
-    raise SystemExit("ltid did not come up (see its log in %s)" % tmp)
+    """Starts ltid on a port of its own choosing (--port 0) with a fresh database; returns
+    (process, url). The port is read from ltid's "ltid listening on" line: a port found free
+    here and handed over could be taken by another program before ltid binds it (this
+    machine runs other servers' tests too), and the tour would then talk to that one."""
+    log_path = os.path.join(tmp, "ltid.log")
+    log = open(log_path, "w")
+    # LTID_* variables of the caller's shell (a token, say) must not change the daemon.
+    env = {k: v for k, v in os.environ.items() if not k.startswith("LTID_")}
+    proc = subprocess.Popen([path, "--port", "0", "--db", os.path.join(tmp, "tour.db")],
+                            stdout=log, stderr=subprocess.STDOUT, env=env)
+    log.close()
+    deadline = time.monotonic() + 30.0
+    url = None
+    while time.monotonic() < deadline and proc.poll() is None and url is None:
+        with open(log_path) as f:
+            for line in f:
+                if line.startswith(LISTENING) and line.endswith("\n"):
+                    url = "http://127.0.0.1:%d" % int(line.strip().rsplit(":", 1)[1])
+        if url is None:
+            time.sleep(0.05)
+    while url is not None and time.monotonic() < deadline and proc.poll() is None:
+        try:
+            with urllib.request.urlopen(url + "/healthz", timeout=2) as resp:
+                if resp.status == 200:
+                    return proc, url
+        except OSError:
+            time.sleep(0.1)
+    stop_ltid(proc)
+    raise SystemExit("ltid did not come up (see its log in %s)" % log_path)
 
 
 def stop_ltid(proc):
