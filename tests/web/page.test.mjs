@@ -1,6 +1,6 @@
-// The web page in a real browser: starts the real build/ltid on a free port with a temporary
-// database, opens / in headless Chromium (playwright-core from server/web's lockfile) and
-// runs the analyses a student would, checking that each plot drew and that the numbers shown
+// The web page in a real browser: starts the real build/ltid on a port of its choosing with a
+// temporary database, opens / in headless Chromium (playwright-core from server/web's lockfile)
+// and runs the analyses a student would, checking that each plot drew and that the numbers shown
 // are the ones the homework expects.
 //
 // Environment (CTest sets the first three): LTI_BUILD (build folder with ltid),
@@ -12,7 +12,6 @@ import assert from 'node:assert/strict';
 import { spawn } from 'node:child_process';
 import { createRequire } from 'node:module';
 import fs from 'node:fs';
-import net from 'node:net';
 import os from 'node:os';
 import path from 'node:path';
 
@@ -35,15 +34,25 @@ const consoleErrors = [];
 const expectedErrors = [];
 const requests = [];
 
-function freePort() {
+// The port ltid chose (--port 0), from its "ltid listening on" line on stderr. A port found
+// free here and handed to ltid could be taken by another program before ltid binds it (the
+// machine runs other servers' tests too), and the page would then talk to that one.
+function listeningPort(ms) {
   return new Promise((resolve, reject) => {
-    const srv = net.createServer();
-    srv.unref();
-    srv.on('error', reject);
-    srv.listen(0, '127.0.0.1', () => {
-      const { port } = srv.address();
-      srv.close(() => resolve(port));
-    });
+    const timer = setTimeout(() => reject(new Error('no "ltid listening on" line:\n' + daemonLog)), ms);
+    const look = () => {
+      const m = /ltid listening on http:\/\/[^\n]*:(\d+)\n/.exec(daemonLog);
+      if (m) {
+        clearTimeout(timer);
+        resolve(Number(m[1]));
+      } else if (daemon.exitCode !== null) {
+        clearTimeout(timer);
+        reject(new Error('ltid exited with ' + daemon.exitCode + ':\n' + daemonLog));
+      } else {
+        setTimeout(look, 20);
+      }
+    };
+    look();
   });
 }
 
@@ -69,14 +78,13 @@ before(async () => {
   if (process.env.LTI_WEB_URL) {
     base = process.env.LTI_WEB_URL.replace(/\/$/, '');
   } else {
-    const port = await freePort();
     const exe = path.join(build, 'ltid');
     assert.ok(fs.existsSync(exe), 'the daemon is built: ' + exe);
-    daemon = spawn(exe, ['--port', String(port), '--db', path.join(tmp, 'ltid.db')],
+    daemon = spawn(exe, ['--port', '0', '--db', path.join(tmp, 'ltid.db')],
                    { stdio: ['ignore', 'pipe', 'pipe'], env: { ...process.env, OPENBLAS_NUM_THREADS: '1' } });
     daemon.stdout.on('data', (d) => { daemonLog += d; });
     daemon.stderr.on('data', (d) => { daemonLog += d; });
-    base = 'http://127.0.0.1:' + port;
+    base = 'http://127.0.0.1:' + (await listeningPort(20000));
     await waitHealthy(base, 20000);
   }
   fs.mkdirSync(shots, { recursive: true });
