@@ -363,41 +363,66 @@ START_TEST(per_address_connection_limit)
 }
 END_TEST
 
+/* CPU seconds the daemon may spend on an analysis past its 1 s timeout: up to the deadline
+ * the one worker cannot use more than the 1 s of wall time, then it runs until its next poll
+ * (every 4096 samples: 4096 * 150^2 multiply-adds, measured 0.68 s of CPU under TSan), plus
+ * reading the 47 KB request. Measured in all, under TSan: 1.2 to 1.9 s. The whole analysis,
+ * had the timeout not cut it, takes 22 s of CPU in a Release build (10 times that under
+ * TSan). */
+#define TIMED_OUT_CPU_S 5.0
+
 START_TEST(timeouts_free_the_worker)
 {
     /* Expected (docs/ltid.md Threads): with one worker, --request-timeout 1: the slow
-     * analysis answers 503 with Retry-After within 10 s, and the same worker then answers a
-     * quick one (200). With one job worker, --job-timeout 1: the slow job fails with a 504
-     * problem, and a quick job submitted after it succeeds. */
+     * analysis answers 503 with Retry-After, cut short (under TIMED_OUT_CPU_S of the
+     * daemon's CPU), and the same worker then answers a quick one (200). With one job
+     * worker, --job-timeout 1: the slow job fails with a 504 problem, cut short the same way,
+     * and a quick job submitted after it succeeds.
+     * The daemon's CPU time, not the time to the answer: the deadline is checked at each
+     * poll, and on a loaded machine the worker may get a core a fraction of the time (under
+     * TSan, 1.2 s of CPU took 8.8 to 11.8 s of wall time, past the 10 s bound this test had).
+     * The wall time is bounded only as a hang (the job: 120 s) and printed. */
     const char *args[] = {"--workers", "1", "--job-workers", "1", "--request-timeout", "1",
                           "--job-timeout", "1", NULL};
     ltid_proc p;
     http_resp r;
     char buf[32], *slow = slow_request(), *job, *st;
-    double t0;
+    double t0, c0, cpu, wall;
     json_error_t err;
     json_t *j;
     size_t n;
 
     start_db(&p, "ltid.db", args);
+    c0 = rb_cpu_s(p.pid);
     t0 = rb_now();
     ck_assert_int_eq(http_post_json(p.port, "/v1/lsim", "Cache-Control: no-store\r\n", slow, &r),
                      0);
+    wall = rb_now() - t0;
+    cpu = rb_cpu_s(p.pid) - c0;
     ck_assert_int_eq(r.status, 503);
     ck_assert_ptr_nonnull(http_header(&r, "Retry-After", buf, sizeof buf));
     http_resp_free(&r);
-    ck_assert_double_lt(rb_now() - t0, 10.0);
+    printf("timeouts: the request answered 503 after %.2f s, %.2f s of the daemon's CPU\n", wall,
+           cpu);
+    ck_assert_double_ge(c0, 0);
+    ck_assert_msg(cpu < TIMED_OUT_CPU_S, "the timed-out request took %.2f s of CPU", cpu);
     assert_served(p.port, NULL);
 
     n = strlen(slow) + 64;
     job = malloc(n);
     snprintf(job, n, "{\"analysis\": \"lsim\", \"request\": %s}", slow);
+    c0 = rb_cpu_s(p.pid);
+    t0 = rb_now();
     ck_assert_int_eq(http_post_json(p.port, "/v1/jobs", NULL, job, &r), 0);
     ck_assert_int_eq(r.status, 202);
     j = json_loads(r.body, 0, &err);
     http_resp_free(&r);
-    st = job_wait(p.port, json_string_value(json_object_get(j, "id")), 20000);
+    st = job_wait(p.port, json_string_value(json_object_get(j, "id")), 120000);
+    wall = rb_now() - t0;
+    cpu = rb_cpu_s(p.pid) - c0;
     ck_assert_str_eq(st, "failed");
+    printf("timeouts: the job failed after %.2f s, %.2f s of the daemon's CPU\n", wall, cpu);
+    ck_assert_msg(cpu < TIMED_OUT_CPU_S, "the timed-out job took %.2f s of CPU", cpu);
     free(st);
     json_decref(j);
     ck_assert_int_eq(http_post_json(p.port, "/v1/jobs", NULL,
@@ -405,7 +430,7 @@ START_TEST(timeouts_free_the_worker)
     ck_assert_int_eq(r.status, 202);
     j = json_loads(r.body, 0, &err);
     http_resp_free(&r);
-    st = job_wait(p.port, json_string_value(json_object_get(j, "id")), 10000);
+    st = job_wait(p.port, json_string_value(json_object_get(j, "id")), 120000);
     ck_assert_str_eq(st, "succeeded");
     free(st);
     json_decref(j);
