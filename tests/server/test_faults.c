@@ -92,9 +92,10 @@ typedef struct writer {
     int port;
     int index;
     atomic_int *stop;
-    int sent, ok;
-    char ids[64][33];   /* accepted jobs */
-    int njobs;
+    int sent;
+    atomic_int ok;       /* analyses answered 200; read by the main thread as the load runs */
+    char ids[64][33];    /* accepted jobs */
+    atomic_int njobs;    /* ids[] filled below it */
 } writer;
 
 /* Distinct requests (each a cache miss, so each a cache write) and job submissions, until
@@ -105,7 +106,7 @@ static void *write_load(void *arg)
     for (int k = 0; !atomic_load(w->stop); k++) {
         char body[512];
         http_resp r;
-        if (k % 4 == 3 && w->njobs < 64) {
+        if (k % 4 == 3 && atomic_load(&w->njobs) < 64) {
             snprintf(body, sizeof body, "{\"analysis\": \"lsim\", \"request\": {\"system\": "
                      "{\"tf\": {\"num\": [1], \"den\": [1, %d]}}, \"t\": {\"stop\": 50, \"dt\": "
                      "0.001}, \"u\": {\"noise\": {\"seed\": %d}}}}", 1 + w->index, k);
@@ -113,8 +114,11 @@ static void *write_load(void *arg)
                 json_error_t err;
                 json_t *j = json_loads(r.body, 0, &err);
                 const char *id = json_string_value(json_object_get(j, "id"));
-                if (id != NULL)
-                    snprintf(w->ids[w->njobs++], 33, "%s", id);
+                if (id != NULL) {
+                    int jn = atomic_load(&w->njobs);
+                    snprintf(w->ids[jn], 33, "%s", id);
+                    atomic_store(&w->njobs, jn + 1);
+                }
                 json_decref(j);
             }
         } else {
@@ -122,7 +126,7 @@ static void *write_load(void *arg)
                      "%d]}}, \"w\": {\"start\": 0.01, \"stop\": 100, \"points\": 2000}}",
                      1 + w->index, 1 + k);
             if (http_post_json(w->port, "/v1/bode", NULL, body, &r) == 0 && r.status == 200)
-                w->ok++;
+                atomic_fetch_add(&w->ok, 1);
         }
         w->sent++;
         http_resp_free(&r);
@@ -144,19 +148,33 @@ START_TEST(kill9_during_cache_writes)
     char *db = tmp_path(dir, "ltid.db");
     const char *args[] = {"--workers", "2", "--job-workers", "1", NULL};
     int accepted = 0, cached = 0;
+    double t0;
 
     start_db(&p, "ltid.db", args);
     for (int i = 0; i < NW; i++) {
         w[i] = (writer){.port = p.port, .index = i, .stop = &stop};
         ck_assert_int_eq(pthread_create(&th[i], NULL, write_load, &w[i]), 0);
     }
-    msleep(2500);
+    /* The kill falls among cache writes and jobs once more than 10 analyses and a job were
+     * answered: load for 2.5 s and until then (a loaded machine answers fewer in 2.5 s: 29
+     * analyses and 7 jobs under TSan beside other builds), for at most 120 s. */
+    t0 = rb_now();
+    for (;;) {
+        int ok = 0, jobs = 0;
+        for (int i = 0; i < NW; i++) {
+            ok += atomic_load(&w[i].ok);
+            jobs += atomic_load(&w[i].njobs);
+        }
+        if ((rb_now() - t0 >= 2.5 && ok > 10 && jobs > 0) || rb_now() - t0 >= 120.0)
+            break;
+        msleep(50);
+    }
     kill(p.pid, SIGKILL);
     atomic_store(&stop, 1);
     for (int i = 0; i < NW; i++) {
         pthread_join(th[i], NULL);
-        accepted += w[i].njobs;
-        cached += w[i].ok;
+        accepted += atomic_load(&w[i].njobs);
+        cached += atomic_load(&w[i].ok);
     }
     ck_assert_int_eq(ltid_stop(&p, SIGKILL), 128 + SIGKILL);
     ck_assert_msg(accepted > 0 && cached > 10, "load too light: %d jobs, %d analyses",
