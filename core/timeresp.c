@@ -342,6 +342,14 @@ int core_impulse(const core_ss *sys, size_t nt, double dt, double *y, const core
  * CORE_ENUMERIC. */
 #define REL_MODE 1e-3
 
+/* Row r of the eigenvector in column j of v (n x n, row-major, as dgeev returns it): the
+ * real column j, or for a complex pair starting at column jr, col jr + i col jr+1. */
+static double complex eig_entry(const double *v, int n, int r, int j, int jr, int pair)
+{
+    size_t row = (size_t)r * (size_t)n;
+    return pair ? CMPLX(v[row + (size_t)jr], v[row + (size_t)jr + 1]) : v[row + (size_t)j];
+}
+
 static int relevant_modes(const core_ss *sys, double complex *lambda, int *relevant)
 {
     int n = sys->n, m = sys->m, p = sys->p;
@@ -373,10 +381,8 @@ static int relevant_modes(const core_ss *sys, double complex *lambda, int *relev
         double complex d = 0.0;
         double nv = 0.0, nu = 0.0;
         for (int r = 0; r < n; r++) {
-            double complex vj = pair ? CMPLX(vr[(size_t)r * n + jr], vr[(size_t)r * n + jr + 1])
-                                     : vr[(size_t)r * n + j];
-            double complex uj = pair ? CMPLX(vl[(size_t)r * n + jr], vl[(size_t)r * n + jr + 1])
-                                     : vl[(size_t)r * n + j];
+            double complex vj = eig_entry(vr, n, r, j, jr, pair);
+            double complex uj = eig_entry(vl, n, r, j, jr, pair);
             d += conj(uj) * vj;
             nv += creal(vj) * creal(vj) + cimag(vj) * cimag(vj);
             nu += creal(uj) * creal(uj) + cimag(uj) * cimag(uj);
@@ -384,20 +390,14 @@ static int relevant_modes(const core_ss *sys, double complex *lambda, int *relev
         for (int i = 0; i < p; i++) {
             double complex acc = 0.0;
             for (int r = 0; r < n; r++) {
-                double complex vj = pair
-                    ? CMPLX(vr[(size_t)r * n + jr], vr[(size_t)r * n + jr + 1])
-                    : vr[(size_t)r * n + j];
-                acc += sys->C[(size_t)i * n + r] * vj;
+                acc += sys->C[(size_t)i * n + r] * eig_entry(vr, n, r, j, jr, pair);
             }
             cv[i] = acc;
         }
         for (int k = 0; k < m; k++) {
             double complex acc = 0.0;
             for (int r = 0; r < n; r++) {
-                double complex uj = pair
-                    ? CMPLX(vl[(size_t)r * n + jr], vl[(size_t)r * n + jr + 1])
-                    : vl[(size_t)r * n + j];
-                acc += conj(uj) * sys->B[(size_t)r * m + k];
+                acc += conj(eig_entry(vl, n, r, j, jr, pair)) * sys->B[(size_t)r * m + k];
             }
             ub[k] = acc;
         }
